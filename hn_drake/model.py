@@ -37,6 +37,7 @@ class NeckParams:
     stiffness: np.ndarray  # (5,) [N m/rad]
     q_rest: np.ndarray  # (5,) [rad]
     damping: np.ndarray  # (5,) [N m s/rad]
+    gravity_W: np.ndarray  # (3,) [m/s^2], gravity of the plant
 
     @property
     def head_body(self) -> int:
@@ -87,6 +88,7 @@ def neck_params_from_plant(config: PlantConfig | None = None) -> NeckParams:
         stiffness=np.array(config.stiffness_nm_per_rad, float),
         q_rest=np.array(config.q_rest_rad, float),
         damping=np.array(damping, float),
+        gravity_W=np.array(config.gravity_W, float),
     )
 
 
@@ -128,7 +130,7 @@ def _evaluate_batch(q, v, tau, g, R_off, p_off, axis, body_joint, mass, com, ine
     """
     nb = mass.shape[0]
     Z = np.empty((5, 3))
-    O = np.empty((5, 3))
+    Og = np.empty((5, 3))
     RC = np.empty((5, 3, 3))
     W = np.empty((5, 3))
     AL = np.empty((5, 3))
@@ -203,7 +205,7 @@ def _evaluate_batch(q, v, tau, g, R_off, p_off, axis, body_joint, mass, com, ine
             Rq[2, 2] = cs + k2 * k2 * cc
             _mm33(R_F, Rq, RC[i])
             Z[i, 0], Z[i, 1], Z[i, 2] = z0, z1, z2
-            O[i, 0], O[i, 1], O[i, 2] = o_i[0], o_i[1], o_i[2]
+            Og[i, 0], Og[i, 1], Og[i, 2] = o_i[0], o_i[1], o_i[2]
             W[i, 0], W[i, 1], W[i, 2] = w0, w1, w2
             AL[i, 0], AL[i, 1], AL[i, 2] = al0, al1, al2
             AO[i, 0], AO[i, 1], AO[i, 2] = ao0, ao1, ao2
@@ -218,7 +220,7 @@ def _evaluate_batch(q, v, tau, g, R_off, p_off, axis, body_joint, mass, com, ine
             R = RC[k]
             _mv3(R, com[b], t3)
             for a in range(3):
-                c[a] = O[k, a] + t3[a]
+                c[a] = Og[k, a] + t3[a]
                 r[a] = t3[a]
             _cross_into(AL[k], r, t3)
             _cross_into(W[k], r, t4)
@@ -230,7 +232,7 @@ def _evaluate_batch(q, v, tau, g, R_off, p_off, axis, body_joint, mass, com, ine
             for j in range(k + 1):
                 for a in range(3):
                     Jw[a, j] = Z[j, a]
-                    t4[a] = c[a] - O[j, a]
+                    t4[a] = c[a] - Og[j, a]
                 _cross_into(Z[j], t4, t3)
                 for a in range(3):
                     Jv[a, j] = t3[a]

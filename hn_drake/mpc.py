@@ -160,7 +160,7 @@ class CollocationMpc:
         self.model = model
         self.config = config
         self.scheme = CollocationScheme(config.num_intervals, config.interval_s, config.degree)
-        N, d = self.scheme.N, self.scheme.d
+        N = self.scheme.N
         self._D = self.scheme.D
         self._w = self.scheme.w
         self.q_min = np.asarray(q_min, float)
@@ -201,8 +201,9 @@ class CollocationMpc:
         self.options.SetOption(sid, "max_iter", int(config.osqp_max_iter))
         self.options.SetOption(sid, "eps_abs", float(config.osqp_eps))
         self.options.SetOption(sid, "eps_rel", float(config.osqp_eps))
-        self.options.SetOption(sid, "polishing", 1)
-        self.options.SetOption(sid, "verbose", 0)
+        # Polishing off: it prints on every solve and the eps above already give
+        # steps far below the SQP tolerance.
+        self.options.SetOption(sid, "polishing", 0)
         self.stats = SolverStats()
         self.reset()
 
@@ -380,16 +381,17 @@ class CollocationMpc:
         return tau
 
 
-def effective_gravity_T1(trunk_state: np.ndarray | None, disturbance: str) -> np.ndarray:
+def effective_gravity_T1(trunk_state: np.ndarray | None, disturbance: str,
+                         gravity_W=GRAVITY_W) -> np.ndarray:
     """Gravity (minus the held T1 acceleration for 'hold') in the T1 frame [m/s^2].
 
     trunk_state: [q (x y z roll pitch yaw); v (6); a (6)] of the trunk driver, or None
     (trunk upright and still).
     """
+    g = np.array(gravity_W, float)
     if trunk_state is None:
-        return GRAVITY_W.copy()
+        return g
     R_WT1 = rot_intrinsic_xyz(trunk_state[3:6])
-    g = GRAVITY_W.copy()
     if disturbance == "hold":
         g = g - trunk_state[12:15]
     return R_WT1.T @ g
@@ -437,5 +439,6 @@ class MpcController(LeafSystem):
     def _DoUpdate(self, context, discrete_state):
         x = self._state_port.Eval(context)
         trunk = self._trunk_port.Eval(context) if self._trunk_port.HasValue(context) else None
-        g = effective_gravity_T1(trunk, self._config.disturbance)
+        g = effective_gravity_T1(trunk, self._config.disturbance,
+                                 self.mpc.model.params.gravity_W)
         discrete_state.get_mutable_vector(0).SetFromVector(self.mpc.solve(x, g))

@@ -64,7 +64,7 @@ class PlantConfig:
     stiffness_nm_per_rad: passive joint stiffness per neck joint (order NECK_JOINTS);
         the springs' rest angles are ``q_rest_rad``.
     damping_nms_per_rad: None keeps the SDF values; else one value per neck joint.
-    gravity: gravity on (9.81 m/s^2 along -z) or off.
+    gravity_W: gravity vector in W [m/s^2] ((0, 0, 0) turns it off).
     trunk_kp / trunk_kd: PD gains of the trunk driver, translational [N/m, N s/m]
         then rotational [N m/rad, N m s/rad].  Tracking error ~ F/kp (< 1e-5 m here).
     """
@@ -74,14 +74,19 @@ class PlantConfig:
     stiffness_nm_per_rad: tuple[float, ...] = DEFAULT_STIFFNESS_NM_PER_RAD
     q_rest_rad: tuple[float, ...] = tuple(Q_INITIAL_RAD)
     damping_nms_per_rad: tuple[float, ...] | None = None
-    gravity: bool = True
+    gravity_W: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    #: Trunk coordinates that get a driver joint (the others are welded at zero);
+    #: None = all six.  Fewer joints make the SAP step much cheaper (six PD joints
+    #: cost ~6x a welded T1); Scenario picks the coordinates its motion moves.
+    trunk_coords: tuple[str, ...] | None = None
     trunk_kp: tuple[float, float] = (1e7, 1e6)
     trunk_kd: tuple[float, float] = (2e4, 2e3)
     q_initial_rad: tuple[float, ...] = field(default_factory=lambda: tuple(Q_INITIAL_RAD))
 
     def validate(self) -> None:
         if self.trunk not in ("prescribed", "welded"):
-            raise ValueError(f"PlantConfig.trunk must be 'prescribed' or 'welded', got {self.trunk!r}")
+            raise ValueError(
+                f"PlantConfig.trunk must be 'prescribed' or 'welded', got {self.trunk!r}")
         if self.time_step_s < 0:
             raise ValueError(f"PlantConfig.time_step_s must be >= 0, got {self.time_step_s}")
         if self.trunk == "prescribed" and self.time_step_s == 0:
@@ -96,6 +101,9 @@ class PlantConfig:
         ):
             if len(vals) != 5 or not np.all(np.isfinite(vals)):
                 raise ValueError(f"PlantConfig.{name} needs 5 finite values, got {vals!r}")
+        unknown = [c for c in (self.trunk_coords or ()) if c not in TRUNK_COORDS]
+        if unknown:
+            raise ValueError(f"unknown trunk coordinate(s) {unknown}; use {TRUNK_COORDS}")
         if self.damping_nms_per_rad is not None and len(self.damping_nms_per_rad) != 5:
             raise ValueError("PlantConfig.damping_nms_per_rad needs 5 values")
 
@@ -109,6 +117,8 @@ class HeadNeckPlant:
     config: PlantConfig
     neck_joints: list
     trunk_joints: list
+    #: index (into TRUNK_COORDS) of each trunk driver joint
+    trunk_coord_index: np.ndarray
     #: rows of the plant state x = [q; v] for the neck q (5) and v (5)
     neck_q_index: np.ndarray
     neck_v_index: np.ndarray
@@ -131,13 +141,12 @@ class HeadNeckPlant:
         S[5 + np.arange(5), nq + self.neck_v_index] = 1.0
         return S
 
-    def trunk_state_selector(self) -> np.ndarray:
-        """Matrix S (12 x nx) with S x = [q_trunk; v_trunk] (trunk coords order)."""
-        nx = self.num_states
-        nq = self.plant.num_positions()
-        S = np.zeros((12, nx))
-        S[np.arange(6), self.trunk_q_index] = 1.0
-        S[6 + np.arange(6), nq + self.trunk_v_index] = 1.0
+    def desired_state_from_trunk(self) -> np.ndarray:
+        """Matrix (2 n_driven x 18) picking the driven joints' [q; v] from T1 [q; v; a]."""
+        n = len(self.trunk_joints)
+        S = np.zeros((2 * n, 18))
+        S[np.arange(n), self.trunk_coord_index] = 1.0
+        S[n + np.arange(n), 6 + self.trunk_coord_index] = 1.0
         return S
 
     def actuation_from_neck(self) -> np.ndarray:
@@ -146,10 +155,6 @@ class HeadNeckPlant:
         B[self.neck_u_index, np.arange(5)] = 1.0
         return B
 
-    def desired_state_from_trunk(self) -> np.ndarray:
-        """Matrix (nx x 12) mapping [q_trunk; v_trunk] to the PD desired-state input."""
-        return self.trunk_state_selector().T
-
     def default_state(self, trunk_q=None, trunk_v=None) -> np.ndarray:
         """Plant state at the configured initial neck posture, neck at rest."""
         nq = self.plant.num_positions()
@@ -157,14 +162,18 @@ class HeadNeckPlant:
         x[self.neck_q_index] = self.config.q_initial_rad
         if self.trunk_joints:
             if trunk_q is not None:
-                x[self.trunk_q_index] = trunk_q
+                x[self.trunk_q_index] = np.asarray(trunk_q)[self.trunk_coord_index]
             if trunk_v is not None:
-                x[nq + self.trunk_v_index] = trunk_v
+                x[nq + self.trunk_v_index] = np.asarray(trunk_v)[self.trunk_coord_index]
         return x
 
 
 def _add_trunk_driver(plant: MultibodyPlant, t1, config: PlantConfig) -> list:
-    """World -> x -> y -> z -> roll -> pitch -> yaw -> t1, massless intermediate links."""
+    """World -> x -> y -> z -> roll -> pitch -> yaw -> t1, massless intermediate links.
+
+    Only the coordinates in ``config.trunk_coords`` get a joint; leaving the others
+    out is exact (they stay zero), since the order of the chain is kept.
+    """
     instance = plant.AddModelInstance("trunk_driver")
     massless = SpatialInertia.Zero()
     parent = plant.world_frame()
@@ -173,9 +182,11 @@ def _add_trunk_driver(plant: MultibodyPlant, t1, config: PlantConfig) -> list:
     # The chain ends in a massless link welded to t1, so that all six driver joints
     # (and hence the PD desired-state port of "trunk_driver") belong to one instance.
     for i, name in enumerate(TRUNK_JOINTS):
+        if config.trunk_coords is not None and TRUNK_COORDS[i] not in config.trunk_coords:
+            continue
         child = plant.AddRigidBody(f"{name}_link", instance, massless)
         cls = PrismaticJoint if i < 3 else RevoluteJoint
-        joint = plant.AddJoint(cls(name, parent, child.body_frame(), axes[i], 0.0))
+        joint = plant.AddJoint(cls(name, parent, child.body_frame(), axes[i], damping=0.0))
         actuator = plant.AddJointActuator(f"{name}_driver", joint, effort_limit=math.inf)
         kp, kd = (config.trunk_kp[0], config.trunk_kd[0]) if i < 3 else (
             config.trunk_kp[1], config.trunk_kd[1])
@@ -193,6 +204,9 @@ def add_head_neck_plant(builder, config: PlantConfig | None = None) -> HeadNeckP
     plant_config = MultibodyPlantConfig(
         time_step=config.time_step_s,
         discrete_contact_approximation="sap" if config.time_step_s > 0 else "",
+        # No near-rigid regularisation: it would soften the trunk PD to a ~dt time
+        # scale (0.1 mm lag at 0.1 m/s); the PD is well conditioned without it.
+        sap_near_rigid_threshold=0.0,
     )
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     parser = Parser(plant)
@@ -212,8 +226,7 @@ def add_head_neck_plant(builder, config: PlantConfig | None = None) -> HeadNeckP
         k = float(config.stiffness_nm_per_rad[i])
         if k != 0.0:
             plant.AddForceElement(RevoluteSpring(joint, float(config.q_rest_rad[i]), k))
-    if not config.gravity:
-        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    plant.mutable_gravity_field().set_gravity_vector(np.asarray(config.gravity_W, float))
     plant.Finalize()
 
     def q_index(joints):
@@ -239,6 +252,8 @@ def add_head_neck_plant(builder, config: PlantConfig | None = None) -> HeadNeckP
         config=config,
         neck_joints=neck_joints,
         trunk_joints=trunk_joints,
+        trunk_coord_index=np.array(
+            [TRUNK_JOINTS.index(j.name()) for j in trunk_joints], dtype=int),
         neck_q_index=q_index(neck_joints),
         neck_v_index=v_index(neck_joints),
         trunk_q_index=q_index(trunk_joints),

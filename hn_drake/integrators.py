@@ -1,0 +1,115 @@
+"""Head-in-space (HiS) and head-on-trunk (HoT) integrators (after Desai et al. 2024).
+
+Each adds a torque that integrates an orientation error, so that a steady error
+cannot persist.  Discrete at the CNS tick; the held state *is* the torque:
+tau+ = tau - K_i dt e.  Gains K_i [N m/(rad s)] are parameters; the defaults
+(10 N m/(rad s)) are an assumption: Desai et al.'s gains were not retrieved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from hn_drake.plant import rpy_intrinsic_xyz
+
+#: Joint indices (NECK_JOINTS order) per neck level.
+LEVEL_JOINTS = {"lower": (0, 1), "upper": (2, 3, 4)}
+
+
+@dataclass
+class IntegratorConfig:
+    """Which integrators act where, and their gains."""
+
+    his_levels: tuple[str, ...] = ()
+    hot_levels: tuple[str, ...] = ()
+    his_gain: float = 10.0
+    hot_gain: float = 10.0
+    tick_s: float = 0.01
+    offset_s: float = 0.0005
+
+    def validate(self) -> None:
+        for lv in (*self.his_levels, *self.hot_levels):
+            if lv not in LEVEL_JOINTS:
+                raise ValueError(f"unknown neck level {lv!r}; use 'lower' or 'upper'")
+        if self.his_gain < 0 or self.hot_gain < 0:
+            raise ValueError("integrator gains must be >= 0")
+
+    @property
+    def active(self) -> bool:
+        return bool(self.his_levels or self.hot_levels)
+
+
+def _mask(levels) -> np.ndarray:
+    m = np.zeros(5)
+    for lv in levels:
+        m[list(LEVEL_JOINTS[lv])] = 1.0
+    return m
+
+
+class HeadOnTrunkIntegrator(LeafSystem):
+    """Integral of the relative joint-angle error q - q_ref per joint.
+
+    Input ports:
+      estimated_state: [q (5, rad); v (5, rad/s)].
+    Output ports:
+      tau: integrator torque (5, N m); zero on joints of inactive levels.
+    """
+
+    def __init__(self, levels, gain: float, q_ref, tick_s: float, offset_s: float):
+        super().__init__()
+        self._k = gain * _mask(levels)
+        self._q_ref = np.asarray(q_ref, float)
+        self._dt = tick_s
+        self._in_port = self.DeclareVectorInputPort("estimated_state", 10)
+        idx = self.DeclareDiscreteState(BasicVector(np.zeros(5)))
+        self._out_port = self.DeclareStateOutputPort("tau", idx)
+        self.DeclarePeriodicDiscreteUpdateEvent(tick_s, offset_s, self._DoUpdate)
+
+    def _DoUpdate(self, context, discrete_state):
+        q = self._in_port.Eval(context)[:5]
+        tau = context.get_discrete_state(0).get_value()
+        discrete_state.get_mutable_vector(0).SetFromVector(
+            tau - self._k * self._dt * (q - self._q_ref))
+
+
+class HeadInSpaceIntegrator(LeafSystem):
+    """Integral of the head-in-space orientation error (roll, pitch, yaw in W).
+
+    The error of head roll / pitch / yaw against the initial head orientation
+    drives the roll / pitch / yaw joint of each active level (the lower neck has
+    no yaw).  Head orientation comes from the plant state (a stand-in for the
+    CNS's graviceptive / vestibular estimate).
+    Input ports:
+      plant_state: plant [q; v].
+    Output ports:
+      tau: integrator torque (5, N m).
+    """
+
+    def __init__(self, plant, levels, gain: float, rpy_ref, tick_s: float, offset_s: float):
+        super().__init__()
+        self._plant = plant
+        self._pc = plant.CreateDefaultContext()
+        self._head = plant.GetBodyByName("head")
+        self._rpy_ref = np.asarray(rpy_ref, float)
+        # map (roll, pitch, yaw) error -> joint torques
+        G = np.zeros((5, 3))
+        if "lower" in levels:
+            G[0, 0] = G[1, 1] = 1.0
+        if "upper" in levels:
+            G[2, 0] = G[3, 1] = G[4, 2] = 1.0
+        self._G = gain * G
+        self._dt = tick_s
+        self._in_port = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        idx = self.DeclareDiscreteState(BasicVector(np.zeros(5)))
+        self._out_port = self.DeclareStateOutputPort("tau", idx)
+        self.DeclarePeriodicDiscreteUpdateEvent(tick_s, offset_s, self._DoUpdate)
+
+    def _DoUpdate(self, context, discrete_state):
+        self._plant.SetPositionsAndVelocities(self._pc, self._in_port.Eval(context))
+        R = self._plant.EvalBodyPoseInWorld(self._pc, self._head).rotation().matrix()
+        err = rpy_intrinsic_xyz(R) - self._rpy_ref
+        tau = context.get_discrete_state(0).get_value()
+        discrete_state.get_mutable_vector(0).SetFromVector(tau - self._dt * (self._G @ err))

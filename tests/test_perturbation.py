@@ -1,0 +1,88 @@
+"""Multisine generator and trunk-motion CSV validation."""
+
+import numpy as np
+import pytest
+
+from hn_drake import Scenario
+from hn_drake.perturbation import DEFAULT_LATERAL, MultisineSpec, TrunkMotion
+
+
+def test_multisine_energy_only_at_excited_lines_and_rms():
+    spec = MultisineSpec(f_min_hz=0.3, f_max_hz=8.0, num_lines=30, period_s=10.0, rms=0.4)
+    fs = 100.0
+    t = np.arange(0, 2 * spec.period_s, 1 / fs)  # two whole periods
+    _, _, acc = spec.evaluate(t)
+    assert np.sqrt(np.mean(acc**2)) == pytest.approx(0.4, rel=1e-9)
+    X = np.fft.rfft(acc) / len(t)
+    f = np.fft.rfftfreq(len(t), 1 / fs)
+    T = len(t) / fs  # two periods: DFT bins every 1 / T
+    excited = np.isin(np.round(f * T), np.round(spec.lines_hz() * T))
+    power = np.abs(X) ** 2
+    assert excited.sum() == len(spec.lines_hz())
+    # Off-line leakage is round-off only over whole periods.
+    assert power[~excited].sum() < 1e-20 * power[excited].sum() + 1e-30
+    # every line lies on the period grid and inside the band
+    k = spec.lines_hz() * spec.period_s
+    np.testing.assert_allclose(k, np.round(k), atol=1e-9)
+    assert spec.lines_hz().min() >= 0.3 - 1e-12 and spec.lines_hz().max() <= 8.0 + 1e-12
+
+
+def test_multisine_derivatives_are_consistent():
+    t = np.linspace(0, 5, 50001)
+    pos, vel, acc = DEFAULT_LATERAL.evaluate(t)
+    np.testing.assert_allclose(np.gradient(pos, t), vel, atol=1e-4)
+    np.testing.assert_allclose(np.gradient(vel, t), acc, atol=5e-3)
+
+
+def test_seed_changes_phases_only():
+    a = MultisineSpec(seed=1)
+    b = MultisineSpec(seed=2)
+    np.testing.assert_array_equal(a.lines_hz(), b.lines_hz())
+    assert not np.allclose(a.phases(), b.phases())
+
+
+def _write(tmp_path, text, name="m.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("y\n0.0\n0.1\n", "missing time column"),
+        ("t,y,foo\n0,0,1\n0.01,0,1\n", "unknown column"),
+        ("t,y\n0,0\n0.01,nan\n0.02,0\n", "NaN"),
+        ("t,y\n0,0\n0.02,0\n0.01,0\n", "not strictly increasing"),
+        ("t,y\n0,0\n0.01,0\n0.03,0\n0.04,0\n", "not uniformly sampled"),
+        ("t\n0\n0.01\n", "no motion column"),
+    ],
+)
+def test_bad_csv_gives_one_clear_error(tmp_path, text, message):
+    p = _write(tmp_path, text)
+    with pytest.raises(ValueError, match=message):
+        TrunkMotion.from_csv(p)
+
+
+def test_csv_roundtrip_and_scenario(tmp_path):
+    tm = TrunkMotion.multisine("y", DEFAULT_LATERAL, 2.0, dt=0.005)
+    p = tmp_path / "lat.csv"
+    tm.to_csv(p)
+    back = TrunkMotion.from_csv(p)
+    np.testing.assert_allclose(back.X, tm.X, atol=1e-8)
+    sc = Scenario.from_csv(p, config="passive")
+    assert sc.duration == pytest.approx(2.0)
+    assert sc.plant.trunk_coords == ("y",)
+
+
+def test_scenario_errors():
+    with pytest.raises(ValueError, match="unknown configuration"):
+        Scenario.lateral(config="nope", duration=1.0)
+    with pytest.raises(ValueError, match="unknown MPC weight"):
+        Scenario.lateral(duration=1.0, weights={"tx9": 1.0})
+    w = dict(Scenario.lateral(duration=1.0).weights)
+    w["wx1"] = -3
+    with pytest.raises(ValueError, match="out of range"):
+        Scenario.lateral(duration=1.0, weights=w)
+    with pytest.raises(ValueError, match="mode"):
+        Scenario.lateral(duration=1.0, mode="turbo")
