@@ -1,0 +1,105 @@
+"""MPC: collocation scheme, closed-loop behaviour, modes, failures."""
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from hn_drake import Scenario, simulate
+from hn_drake.collocation import CollocationScheme
+from hn_drake.model import NeckModel
+from hn_drake.mpc import PAPER_WEIGHTS, CollocationMpc, MpcConfig
+from hn_drake.perturbation import MultisineSpec
+from hn_drake.plant import NECK_JOINTS, Q_INITIAL_RAD
+
+SHORT_SPEC = MultisineSpec(f_min_hz=0.5, f_max_hz=8.0, num_lines=20, period_s=4.0, rms=0.5)
+HEAD = ["head_roll", "head_yaw", "head_y", "head_wx", "head_wz", "head_vy"]
+
+
+def test_forecast_nodes_follow_eq_1():
+    sc = CollocationScheme(N=10, h=0.04, d=4)
+    t = sc.forecast_times(1.0)
+    assert len(t) == 41
+    assert t[0] == 1.0 and t[-1] == pytest.approx(1.4)
+    tau = sc.tau
+    assert np.all(tau > 0) and tau[-1] == pytest.approx(1.0)
+    for k in range(10):
+        np.testing.assert_allclose(t[1 + 4 * k:5 + 4 * k], 1.0 + 0.04 * (k + tau))
+    assert sc.w.sum() == pytest.approx(1.0)
+
+
+def test_collocation_matches_analytic_solution_to_its_order():
+    A = np.array([[0.0, 1.0], [-(2 * np.pi * 3) ** 2, -2.0]])  # 3 Hz oscillator
+    x0 = np.array([1.0, 0.0])
+    errs = []
+    for N in (10, 20):
+        sc = CollocationScheme(N=N, h=0.4 / N, d=4)
+        X = sc.integrate_linear(A, x0)
+        exact = expm(A * 0.4) @ x0
+        errs.append(np.max(np.abs(X[-1] - exact)))
+    assert errs[0] < 1e-4
+    # Radau IIA, d = 4: order 2d - 1 = 7 -> halving h divides the error by ~128.
+    assert errs[0] / errs[1] > 64
+
+
+def _mpc(mode="reference", **kw):
+    lo = -np.array([0.58, 0.71, 0.11, 0.35, 0.67])
+    return CollocationMpc(NeckModel(), MpcConfig(mode=mode, **kw), lo, -lo)
+
+
+def test_reference_sqp_converges_to_collocation_tolerance():
+    mpc = _mpc()
+    x0 = np.concatenate([Q_INITIAL_RAD, [0.3, -0.2, 0.2, 0.1, 0.4]])
+    mpc.X[:] = x0
+    for _ in range(20):
+        ok, _, step, _ = mpc.sqp_step(x0, np.array([0, 0, -9.81]))
+        assert ok
+        if step < 1e-8:
+            break
+    assert np.max(np.abs(mpc.defects())) <= 1e-6
+    assert np.allclose(mpc.X[0, 0], x0)
+
+
+def test_muscle_controller_holds_the_head_up_without_perturbation():
+    res = simulate(Scenario.posture(config="muscle", duration=4.0))
+    s = res.signals
+    q = s[[f"q_{j}" for j in NECK_JOINTS]].to_numpy()
+    v = s[[f"v_{j}" for j in NECK_JOINTS]].to_numpy()
+    assert res.solver_stats["failures"] == 0
+    assert np.all(np.abs(q[:, 1] - Q_INITIAL_RAD[1]) < np.radians(20))  # head stays up
+    assert np.max(np.abs(v[-50:])) < 1e-3  # steady state reached
+    assert s["head_z"].iloc[-1] > 0.15
+
+
+def _rms(df, prefix):
+    return float(np.sqrt(np.mean(df[[f"{prefix}{j}" for j in NECK_JOINTS]].to_numpy() ** 2)))
+
+
+def test_weights_act_as_they_should():
+    base = simulate(Scenario.lateral(duration=3.0, spec=SHORT_SPEC)).signals
+    effort = {k: (10 * v if k.startswith("t") else v) for k, v in PAPER_WEIGHTS.items()}
+    conflict = {k: (10 * v if k.startswith("w") else v) for k, v in PAPER_WEIGHTS.items()}
+    hi_effort = simulate(Scenario.lateral(duration=3.0, spec=SHORT_SPEC, weights=effort)).signals
+    hi_conf = simulate(Scenario.lateral(duration=3.0, spec=SHORT_SPEC, weights=conflict)).signals
+    assert _rms(hi_effort, "tau_") < _rms(base, "tau_")
+    assert _rms(hi_conf, "v_") < _rms(base, "v_")
+
+
+def test_fast_and_reference_modes_agree():
+    out = {m: simulate(Scenario.lateral(duration=10.0, mode=m)) for m in ("fast", "reference")}
+    a, b = out["fast"].signals, out["reference"].signals
+    for c in HEAD:
+        nrmse = np.sqrt(np.mean((a[c] - b[c]) ** 2)) / np.std(b[c])
+        assert nrmse < 0.02, (c, nrmse)
+    assert out["reference"].solver_stats["not_converged"] == 0
+    assert out["fast"].solver_stats["sqp_iterations_mean"] < 1.1
+
+
+def test_solver_failures_are_counted_and_the_run_goes_on():
+    sc = Scenario.lateral(duration=1.0, spec=SHORT_SPEC, mpc_overrides={"osqp_max_iter": 1})
+    res = simulate(sc)
+    st = res.solver_stats
+    assert st["solves"] == 100
+    assert st["failures"] > 0 and "OSQP" in st["last_failure"]
+    tau = res.signals[[f"tau_{j}" for j in NECK_JOINTS]].to_numpy()
+    assert np.all(np.isfinite(tau))
+    assert len(res.signals) == 101
