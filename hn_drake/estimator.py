@@ -86,13 +86,15 @@ class SensoryConflictEstimator(LeafSystem):
         tau = self._tau_port.Eval(context)
         trunk = self._trunk_port.Eval(context) if self._trunk_port.HasValue(context) else None
         g = effective_gravity_T1(trunk, "none", self._model.params.gravity_W)
-        if context.get_time() <= self._first_time + 1e-12:
-            x_pred = np.array(x_prev)  # first tick: the estimate is the known start
-        else:
-            x_pred = self._model.rk4(x_prev, tau, self._dt, substeps=2, g_T1=g)
+        first_tick = context.get_time() <= self._first_time + 1e-12
+        # First tick: the internal model starts from what the senses report.
+        x_pred = (np.array(sensed) if first_tick
+                  else self._model.rk4(x_prev, tau, self._dt, substeps=2, g_T1=g))
         w_H, f_H = self._predicted_inertial(x_pred, tau, g)
         nc = self._canal.size
         y_pred = np.concatenate([self._canal.output(z[:nc], w_H), self._oto.output(z[nc:], f_H)])
+        if first_tick:
+            y_pred = np.array(vest)
         conflict = np.concatenate([sensed - x_pred, vest - y_pred])
         estimate = x_pred + self._gain * (sensed - x_pred)
         discrete_state.get_mutable_vector(self._est_index).SetFromVector(estimate)

@@ -1,0 +1,104 @@
+"""Sensors, sensory-conflict estimator and the postural integrators."""
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from hn_drake import ControllerConfig, Scenario, simulate
+from hn_drake.integrators import IntegratorConfig
+from hn_drake.perturbation import MultisineSpec
+from hn_drake.plant import NECK_JOINTS, Q_INITIAL_RAD, PlantConfig, add_head_neck_plant
+from hn_drake.sensors import SensorConfig, _inertial_from_vdot, canal_filter, otolith_filter
+
+SHORT_SPEC = MultisineSpec(f_min_hz=0.5, f_max_hz=8.0, num_lines=20, period_s=4.0, rms=0.5)
+
+
+def test_canal_step_response_decays_with_its_time_constant():
+    cfg = SensorConfig()
+    f = canal_filter(cfg)
+    z = np.zeros(f.size)
+    u = np.ones(3)
+    ys = []
+    n = int(round(cfg.canal_time_constant_s / cfg.tick_s))
+    for _ in range(n + 1):
+        ys.append(f.output(z, u)[0])
+        z = f.update(z, u)
+    assert ys[0] == pytest.approx(1.0, abs=1e-3)
+    # exp(-1) at t = tau_c (Tustin at 10 ms vs 5.7 s: error well below 0.1 %)
+    assert ys[n] == pytest.approx(np.exp(-1.0), rel=1e-3)
+
+
+def test_otolith_static_tilt_gives_gravity_in_head_frame():
+    builder = DiagramBuilder()
+    hn = add_head_neck_plant(builder, PlantConfig(trunk="welded", time_step_s=0.0))
+    plant = hn.plant
+    pc = plant.CreateDefaultContext()
+    roll = 0.3
+    q = Q_INITIAL_RAD.copy()
+    q[0] = roll
+    plant.SetPositions(pc, q)
+    w_H, f_H = _inertial_from_vdot(plant, pc, plant.GetBodyByName("head"), np.zeros(5))
+    R = plant.EvalBodyPoseInWorld(pc, plant.GetBodyByName("head")).rotation().matrix()
+    np.testing.assert_allclose(w_H, 0, atol=1e-12)
+    np.testing.assert_allclose(f_H, R.T @ np.array([0, 0, 9.81]), atol=1e-12)
+    assert np.linalg.norm(f_H) == pytest.approx(9.81)
+    assert f_H[1] > 0.25 * 9.81  # the tilt puts gravity on the head's y axis
+    # the otolith filter passes a static specific force with unit gain
+    oto = otolith_filter(SensorConfig())
+    z = oto.steady_state(f_H)
+    np.testing.assert_allclose(oto.output(z, f_H), f_H, rtol=1e-12)
+
+
+def _conflicts(sc):
+    s = simulate(sc).signals
+    return s[[c for c in s.columns if c.startswith("conflict_")]].abs().max()
+
+
+def test_conflict_is_zero_with_perfect_model_and_no_perturbation():
+    c1 = _conflicts(Scenario.posture(config="passive", duration=2.0))
+    c01 = _conflicts(Scenario.posture(config="passive", duration=2.0,
+                                      plant=PlantConfig(time_step_s=1e-4)))
+    lateral = ["conflict_q_lower_roll", "conflict_v_lower_roll", "conflict_v_upper_roll",
+               "conflict_canal_x", "conflict_otolith_y", "conflict_v_upper_yaw"]
+    # Symmetric posture, no perturbation: the lateral channels are exactly zero.
+    assert np.all(c1[lateral] == 0)
+    # Sagittal channels: only the plant's first-order (SAP) integration error against the
+    # internal model's RK4 remains; it shrinks with the plant step (here >= 3x for 10x).
+    for ch in ("conflict_v_upper_pitch", "conflict_otolith_x", "conflict_canal_y"):
+        assert c01[ch] < c1[ch] / 3, ch
+    assert c01["conflict_v_upper_pitch"] < 5e-3 and c01["conflict_otolith_x"] < 1e-2
+    # Under a lateral perturbation the conflicts are large and bounded.
+    lat = _conflicts(Scenario.lateral(config="passive", duration=2.0, spec=SHORT_SPEC))
+    assert lat["conflict_v_lower_roll"] > 10 * c01["conflict_v_upper_pitch"]
+    assert lat["conflict_otolith_y"] > 10 * c01["conflict_otolith_x"]
+    assert np.all(np.isfinite(lat)) and lat.max() < 20.0
+
+
+def _joint_error(hot: bool) -> np.ndarray:
+    integ = IntegratorConfig(hot_levels=("lower", "upper") if hot else (), hot_gain=40.0)
+    sc = Scenario.posture(config=ControllerConfig(mpc=False, integrators=integ),
+                          duration=12.0, tau_disturbance_nm=(0.5, -0.8, 0.3, 0.6, 0.2))
+    s = simulate(sc).signals
+    q = s[[f"q_{j}" for j in NECK_JOINTS]].to_numpy()
+    return q[-1] - Q_INITIAL_RAD, q
+
+
+def test_head_on_trunk_integrator_removes_steady_state_error():
+    err_off, _ = _joint_error(hot=False)
+    err_on, q = _joint_error(hot=True)
+    assert np.max(np.abs(err_off)) > 5e-3  # the disturbance bends the neck
+    # With HoT: the integral drives every joint back (to 1 % of the error without it).
+    assert np.max(np.abs(err_on)) < 0.01 * np.max(np.abs(err_off))
+    assert np.max(np.abs(q[-1] - q[-50])) < 1e-4  # and it is a steady state
+
+
+def test_vision_flag_is_refused_clearly():
+    with pytest.raises(ValueError, match="vision"):
+        SensorConfig(vision=True).validate()
+
+
+def test_named_configurations_run_under_lateral_multisine():
+    for cfg in ("muscle_uneck_his", "his_hot_all"):
+        res = simulate(Scenario.lateral(config=cfg, duration=1.0, spec=SHORT_SPEC))
+        assert res.solver_stats["failures"] == 0
+        assert np.ptp(res.signals["head_roll"]) > 1e-4
