@@ -1,0 +1,1 @@
+"""Analysis: FRFs, the paper's error metrics, reference data, tuning, importance."""

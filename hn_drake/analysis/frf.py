@@ -1,0 +1,84 @@
+"""Frequency response functions from multisine experiments.
+
+Practice after Pintelon & Schoukens: whole periods only, rectangular window,
+transient period(s) discarded, DFT per period, H1 at the excited lines only,
+coherence from the period-to-period spread.
+"""
+
+from __future__ import annotations
+
+from functools import reduce
+from math import gcd
+
+import numpy as np
+import pandas as pd
+
+#: The paper's three FRFs from T1 to the head: name -> (output column, input column, unit).
+PAPER_FRFS: dict[str, tuple[str, str, str]] = {
+    "vy": ("head_vy", "t1_vy", "(m/s)/(m/s)"),
+    "wroll": ("head_wx", "t1_vy", "(rad/s)/(m/s)"),
+    "wyaw": ("head_wz", "t1_vy", "(rad/s)/(m/s)"),
+}
+
+
+def period_from_lines(freqs) -> float:
+    """Smallest period on whose grid all lines lie (lines rounded to 1 uHz)."""
+    k = [int(round(f * 1e6)) for f in np.asarray(freqs, float)]
+    if any(v <= 0 for v in k):
+        raise ValueError("multisine lines must be > 0 Hz")
+    return 1e6 / reduce(gcd, k)
+
+
+def multisine_frf(u, y, fs: float, freqs, period_s: float | None = None,
+                  transient_periods: int = 1) -> pd.DataFrame:
+    """H1 estimate of y/u at the excited lines ``freqs`` [Hz].
+
+    u, y: equally long sampled signals at ``fs`` [Hz]; the record holds whole periods
+    (a partial last period is dropped).  Returns DataFrame ``freq, gain, phase_deg,
+    coherence`` (phase unwrapped over the lines; coherence 1 with a single period).
+    """
+    u = np.asarray(u, float)
+    y = np.asarray(y, float)
+    if u.shape != y.shape or u.ndim != 1:
+        raise ValueError("u and y must be 1-D signals of equal length")
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
+        raise ValueError("u or y contains NaN or inf")
+    freqs = np.asarray(freqs, float)
+    P = period_from_lines(freqs) if period_s is None else float(period_s)
+    n_per = int(round(P * fs))
+    if abs(n_per - P * fs) > 1e-6 * n_per:
+        raise ValueError(f"period {P} s is not a whole number of samples at {fs} Hz")
+    n_periods = len(u) // n_per - transient_periods
+    if n_periods < 1:
+        raise ValueError(
+            f"record of {len(u) / fs:.2f} s holds fewer than {transient_periods + 1} "
+            f"periods of {P:.3f} s")
+    k = np.round(freqs * P).astype(int)
+    if np.any(k >= n_per // 2):
+        raise ValueError("a line is at or above the Nyquist frequency")
+    start = transient_periods * n_per
+    U = np.array([np.fft.rfft(u[start + i * n_per:start + (i + 1) * n_per])[k]
+                  for i in range(n_periods)])
+    Y = np.array([np.fft.rfft(y[start + i * n_per:start + (i + 1) * n_per])[k]
+                  for i in range(n_periods)])
+    Suy = np.sum(np.conj(U) * Y, axis=0)
+    Suu = np.sum(np.abs(U) ** 2, axis=0)
+    Syy = np.sum(np.abs(Y) ** 2, axis=0)
+    H = Suy / Suu
+    coh = np.abs(Suy) ** 2 / (Suu * Syy)
+    return pd.DataFrame({
+        "freq": freqs,
+        "gain": np.abs(H),
+        "phase_deg": np.degrees(np.unwrap(np.angle(H))),
+        "coherence": coh,
+    })
+
+
+def paper_frfs(signals: pd.DataFrame, freqs, period_s: float | None = None,
+               transient_periods: int = 1) -> dict[str, pd.DataFrame]:
+    """The three FRFs of the paper (PAPER_FRFS) from a signals table (10 ms samples)."""
+    t = signals["t"].to_numpy()
+    fs = 1.0 / np.median(np.diff(t))
+    return {name: multisine_frf(signals[u].to_numpy(), signals[y].to_numpy(), fs, freqs,
+                                period_s, transient_periods)
+            for name, (y, u, _) in PAPER_FRFS.items()}

@@ -1,0 +1,83 @@
+"""The synthetic twin reference data set (NOT human data).
+
+The human data of the paper (Forbes et al. 2014) are not public.  This makes a
+stand-in with the same shape: this model (configuration ``muscle``, the paper's
+weights, reference mode) under the default lateral multisine, plus white
+Gaussian measurement noise on the head signals of ``noise_fraction`` times each
+signal's standard deviation.  Every file and plot labels it "synthetic".
+
+    python -m hn_drake.analysis.twin --out data/synthetic_twin
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+import hn_drake
+from hn_drake.analysis.frf import paper_frfs
+from hn_drake.analysis.reference import ReferenceData
+from hn_drake.mpc import PAPER_WEIGHTS
+from hn_drake.perturbation import DEFAULT_LATERAL
+from hn_drake.scenario import Scenario
+from hn_drake.simulate import simulate
+
+HEAD_COLUMNS = ("head_x", "head_y", "head_z", "head_vx", "head_vy", "head_vz", "head_roll",
+                "head_pitch", "head_yaw", "head_wx", "head_wy", "head_wz")
+
+
+def make_synthetic_twin(duration: float = 60.0, seed: int = 0, noise_fraction: float = 0.05,
+                        noise_seed: int = 1, mode: str = "reference", weights=None,
+                        config: str = "muscle", spec=None) -> ReferenceData:
+    weights = dict(weights or PAPER_WEIGHTS)
+    spec = dataclasses.replace(spec or DEFAULT_LATERAL, seed=seed)
+    sc = Scenario.lateral(config=config, duration=duration, mode=mode, seed=seed,
+                          weights=weights, spec=spec)
+    res = simulate(sc)
+    s = res.signals
+    ts = s[["t", "t1_y", "t1_vy", "t1_ay", *HEAD_COLUMNS]].copy()
+    rng = np.random.default_rng(noise_seed)
+    for c in HEAD_COLUMNS:
+        ts[c] = ts[c] + rng.normal(0.0, noise_fraction * ts[c].std(), len(ts))
+    meta = {
+        "kind": "synthetic",
+        "description": ("SYNTHETIC twin data set - NOT human data. Made by hn_drake "
+                        f"{hn_drake.__version__}: configuration '{config}', mode '{mode}', "
+                        "the paper's optimal weights, default lateral multisine; white "
+                        f"Gaussian noise of {noise_fraction:g} x each head signal's std."),
+        "generator": "python -m hn_drake.analysis.twin",
+        "config": config,
+        "mode": mode,
+        "weights": weights,
+        "noise_fraction": noise_fraction,
+        "noise_seed": noise_seed,
+        "multisine": dataclasses.asdict(spec),
+        "lines_hz": [float(f) for f in spec.lines_hz()],
+        "period_s": spec.period_s,
+        "duration_s": duration,
+        "sample_rate_hz": 100.0,
+        "solver_stats": {k: v for k, v in res.solver_stats.items() if k != "last_failure"},
+    }
+    ref = ReferenceData(timeseries=ts, meta=meta)
+    ref.frf = paper_frfs(ts, spec.lines_hz(), spec.period_s)
+    return ref
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Write the synthetic twin reference data set.")
+    ap.add_argument("--out", type=Path, default=Path("data/synthetic_twin"))
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--noise-fraction", type=float, default=0.05)
+    ap.add_argument("--mode", default="reference", choices=("fast", "reference"))
+    args = ap.parse_args(argv)
+    ref = make_synthetic_twin(args.duration, noise_fraction=args.noise_fraction, mode=args.mode)
+    ref.save(args.out)
+    print(f"wrote SYNTHETIC twin (not human data) to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,229 @@
+"""The lateral experiment end to end (the paper's "Results", Fig. 3).
+
+    python -m hn_drake.run_lateral [--config NAME[,NAME]] [--duration S] [--mode fast|reference]
+                                   [--reference DIR] [--out DIR] [--html] [--seed N]
+
+Simulates each configuration under the lateral multisine (the reference's own
+T1 motion when it carries one), compares with the reference in the time and
+frequency domains, and writes into DIR: timeseries.csv, frf.csv, metrics.csv,
+summary.json, figures/time_domain.png, figures/frequency_domain.png and, with
+--html, animation.html (a standalone Meshcat replay).  The default reference
+is the SYNTHETIC twin in data/synthetic_twin (not human data).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import hn_drake
+from hn_drake.analysis.frf import PAPER_FRFS, paper_frfs
+from hn_drake.analysis.metrics import FEVAL_NAMES, fevals, vafs
+from hn_drake.analysis.reference import ReferenceData, load_reference
+from hn_drake.perturbation import DEFAULT_LATERAL, MultisineSpec, TrunkMotion
+from hn_drake.scenario import CONFIGURATIONS, Scenario
+from hn_drake.simulate import simulate
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+DEFAULT_REFERENCE = PACKAGE_DIR / "data" / "synthetic_twin"
+DEFAULT_CONFIGS = ("muscle", "muscle_uneck_his")
+TIME_PANELS = [("head_roll", "roll [deg]", np.degrees), ("head_yaw", "yaw [deg]", np.degrees),
+               ("head_y", "y [mm]", lambda x: 1000 * x),
+               ("head_wx", "wroll [deg/s]", np.degrees), ("head_wz", "wyaw [deg/s]", np.degrees),
+               ("head_vy", "vy [mm/s]", lambda x: 1000 * x)]
+
+
+def _trunk_and_spec(ref: ReferenceData, duration: float, seed: int):
+    """The perturbation: the reference's multisine, else its T1, else the default."""
+    if "multisine" in ref.meta:
+        spec = MultisineSpec(**ref.meta["multisine"])
+        return TrunkMotion.multisine("y", spec, duration), spec.lines_hz(), spec.period_s
+    if ref.timeseries is not None and "t1_y" in ref.timeseries:
+        ts = ref.timeseries
+        X = np.zeros((len(ts), 6))
+        X[:, 1] = ts["t1_y"].to_numpy()
+        trunk = TrunkMotion(ts["t"].to_numpy() - ts["t"].iloc[0], X, "reference T1")
+        return trunk, ref.lines_hz, ref.period_s
+    spec = dataclasses.replace(DEFAULT_LATERAL, seed=seed)
+    return TrunkMotion.multisine("y", spec, duration), spec.lines_hz(), spec.period_s
+
+
+def _progress_bar(name: str, duration: float):
+    from tqdm import tqdm
+
+    bar = tqdm(total=duration, desc=name, unit="s sim", file=sys.stderr, mininterval=2.0,
+               bar_format="{desc}: {n:.0f}/{total:.0f} s sim |{bar}| {elapsed} {postfix}")
+    state = {"t": 0.0}
+
+    def cb(t, rtf):
+        bar.update(t - state["t"])
+        state["t"] = t
+        bar.set_postfix_str(f"RTF {rtf:.3f}")
+
+    return bar, cb
+
+
+def _figures(out: Path, sims: dict, ref: ReferenceData, frfs: dict, ref_frf: dict,
+             t_window: tuple[float, float]) -> list[str]:
+    import matplotlib
+    import matplotlib.ticker
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    t0, t1 = t_window
+    for ax, (col, label, conv) in zip(axes.ravel(), TIME_PANELS, strict=True):
+        if ref.timeseries is not None and col in ref.timeseries:
+            r = ref.timeseries
+            m = (r["t"] >= t0) & (r["t"] <= t1)
+            ax.plot(r["t"][m], conv(r[col][m]), color="k", lw=1.2, label=ref.label)
+        for name, s in sims.items():
+            m = (s["t"] >= t0) & (s["t"] <= t1)
+            ax.plot(s["t"][m], conv(s[col][m]), lw=1.0, label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle("Head response to lateral T1 multisine (time domain)")
+    fig.tight_layout()
+    fig.savefig(fig_dir / "time_domain.png", dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharex=True)
+    for j, (name, (_, _, unit)) in enumerate(PAPER_FRFS.items()):
+        ga, pa = axes[0, j], axes[1, j]
+        if name in ref_frf:
+            r = ref_frf[name]
+            ga.loglog(r["freq"], r["gain"], "k.-", label=ref.label)
+            pa.semilogx(r["freq"], r["phase_deg"], "k.-")
+        for cfg, d in frfs.items():
+            ga.loglog(d[name]["freq"], d[name]["gain"], ".-", label=cfg)
+            pa.semilogx(d[name]["freq"], d[name]["phase_deg"], ".-")
+        ga.set_title(f"T1 vy -> head {name}")
+        ga.set_ylabel(f"gain {unit}")
+        pa.set_ylabel("phase [deg]")
+        pa.set_xlabel("frequency [Hz]")
+        for ax in (ga, pa):
+            ax.grid(True, which="both", alpha=0.3)
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("FRFs from T1 to the head (frequency domain)")
+    fig.tight_layout()
+    fig.savefig(fig_dir / "frequency_domain.png", dpi=110)
+    plt.close(fig)
+    return ["figures/time_domain.png", "figures/frequency_domain.png"]
+
+
+def run(configs, duration: float, mode: str, reference: Path, out: Path, html: bool,
+        seed: int, progress: bool = True) -> dict:
+    for c in configs:
+        if c not in CONFIGURATIONS:
+            raise ValueError(f"unknown configuration {c!r}; known: {sorted(CONFIGURATIONS)}")
+    ref = load_reference(reference)  # validated before anything is written
+    trunk, lines, period = _trunk_and_spec(ref, duration, seed)
+    if lines is None:
+        raise ValueError(f"reference {reference}: no multisine lines (meta.json lines_hz)")
+    duration = min(duration, trunk.duration)
+    if period and duration < 2 * period:
+        raise ValueError(f"duration {duration} s: need >= 2 multisine periods "
+                         f"({2 * period:g} s) for FRFs (one transient period is discarded)")
+    sims, results = {}, {}
+    meshcat = None
+    for i, c in enumerate(configs):
+        sc = Scenario(name="lateral", trunk=trunk, config=c, duration=duration, mode=mode,
+                      seed=seed)
+        bar, cb = _progress_bar(c, duration) if progress else (None, None)
+        if html and i == 0:
+            from pydrake.geometry import StartMeshcat
+
+            meshcat = StartMeshcat()
+        res = simulate(sc, progress=cb, meshcat=meshcat if i == 0 else None)
+        if bar is not None:
+            bar.close()
+        sims[c], results[c] = res.signals, res
+    out.mkdir(parents=True, exist_ok=True)
+    frfs = {c: paper_frfs(s, lines, period) for c, s in sims.items()}
+    ref_frf = ref.frfs(lines, period)
+    rows = []
+    for c, s in sims.items():
+        row = {"config": c, **fevals(s, ref, lines, period)}
+        row.update(vafs(s, ref.timeseries, t_start=period or 0.0))
+        rows.append(row)
+    metrics = pd.DataFrame(rows)
+    metrics.to_csv(out / "metrics.csv", index=False)
+    pd.concat([s.assign(config=c) for c, s in sims.items()]).to_csv(
+        out / "timeseries.csv", index=False, float_format="%.7g")
+    frf_rows = [d[n].assign(config=c, signal=n) for c, d in frfs.items() for n in d]
+    frf_rows += [d.assign(config=ref.label, signal=n) for n, d in ref_frf.items()]
+    pd.concat(frf_rows)[["config", "signal", "freq", "gain", "phase_deg", "coherence"]].to_csv(
+        out / "frf.csv", index=False, float_format="%.7g")
+    t_start = period or 0.0
+    figures = _figures(out, sims, ref, frfs, ref_frf, (t_start, min(t_start + 10.0, duration)))
+    import pydrake
+
+    summary = {
+        "experiment": "lateral T1 multisine",
+        "duration_s": duration, "mode": mode, "seed": seed,
+        "reference": {"path": str(reference), "kind": ref.kind, "label": ref.label,
+                      "description": ref.meta.get("description", "")},
+        "multisine_lines_hz": [float(f) for f in lines], "period_s": period,
+        "configs": {c: {"rtf": r.rtf, "wall_s": r.wall_s,
+                        "solver_failures": r.solver_stats.get("failures", 0),
+                        "solver_stats": r.solver_stats} for c, r in results.items()},
+        "rtf": {c: r.rtf for c, r in results.items()},
+        "metrics": metrics.to_dict(orient="records"),
+        "figures": figures,
+        "versions": {"hn_drake": hn_drake.__version__, "drake": getattr(pydrake, "__version__",
+                     "unknown"), "numpy": np.__version__, "python": platform.python_version()},
+    }
+    if meshcat is not None:
+        (out / "animation.html").write_text(meshcat.StaticHtml())
+        summary["animation"] = "animation.html"
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    return summary
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", default=",".join(DEFAULT_CONFIGS),
+                    help=f"comma-separated, from {sorted(CONFIGURATIONS)}")
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds")
+    ap.add_argument("--mode", default="fast", choices=("fast", "reference"))
+    ap.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE,
+                    help="reference folder (data/README.md); default: the SYNTHETIC twin")
+    ap.add_argument("--out", type=Path, default=Path("runs/lateral"))
+    ap.add_argument("--html", action="store_true", help="write animation.html (Meshcat)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    configs = [c.strip() for c in args.config.split(",") if c.strip()]
+    try:
+        summary = run(configs, args.duration, args.mode, args.reference, args.out, args.html,
+                      args.seed, progress=not args.no_progress)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    m = pd.DataFrame(summary["metrics"]).set_index("config")[list(FEVAL_NAMES)]
+    print(f"\nreference: {summary['reference']['label']} ({summary['reference']['path']})")
+    with pd.option_context("display.width", 200, "display.float_format", "{:.4g}".format):
+        print(m.to_string())
+    for c, d in summary["configs"].items():
+        print(f"{c}: RTF {d['rtf']:.3f} (wall s / sim s), MPC failures {d['solver_failures']}")
+    print(f"wrote {args.out}/ (timeseries.csv frf.csv metrics.csv summary.json "
+          f"{' '.join(summary['figures'])}{' animation.html' if args.html else ''})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
