@@ -285,6 +285,41 @@ def _evaluate_batch(q, v, tau, g, R_off, p_off, axis, body_joint, mass, com, ine
             a_head[n, a] += s
 
 
+@numba.njit(cache=True)
+def _rk4_kernel(x0, tau, g, dt, substeps, R_off, p_off, axis, body_joint, mass, com, inertia,
+                stiffness, q_rest, damping):
+    """Classic RK4 of one state (10,) with torque held; compiled to avoid per-stage
+    Python overhead (the estimator integrates every CNS tick)."""
+    q = np.empty((1, 5))
+    v = np.empty((1, 5))
+    tau2 = tau.reshape(1, 5)
+    g2 = g.reshape(1, 3)
+    qdd = np.empty((1, 5))
+    Mo = np.empty((1, 5, 5))
+    w3 = np.empty((1, 3))
+    p3 = np.empty((1, 3))
+    v3 = np.empty((1, 3))
+    a3 = np.empty((1, 3))
+    R3 = np.empty((1, 3, 3))
+    x = x0.copy()
+    k = np.empty((4, 10))
+    hs = dt / substeps
+    for _ in range(substeps):
+        for s in range(4):
+            c = 0.0 if s == 0 else (0.5 if s < 3 else 1.0)
+            for i in range(5):
+                q[0, i] = x[i] + (c * hs * k[s - 1, i] if s > 0 else 0.0)
+                v[0, i] = x[5 + i] + (c * hs * k[s - 1, 5 + i] if s > 0 else 0.0)
+            _evaluate_batch(q, v, tau2, g2, R_off, p_off, axis, body_joint, mass, com,
+                            inertia, stiffness, q_rest, damping, qdd, Mo, w3, p3, v3, a3, R3)
+            for i in range(5):
+                k[s, i] = v[0, i]
+                k[s, 5 + i] = qdd[0, i]
+        for i in range(10):
+            x[i] += hs / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    return x
+
+
 class NeckModel:
     """Batched forward dynamics of the neck chain in the (static) T1 frame.
 
@@ -335,13 +370,6 @@ class NeckModel:
 
     def rk4(self, x, tau, dt: float, substeps: int = 2, g_T1=GRAVITY_W) -> np.ndarray:
         """Integrates one state (10,) over dt with torque held (classic RK4)."""
-        x = np.asarray(x, float)[None, :]
-        tau = np.asarray(tau, float)[None, :]
-        hs = dt / substeps
-        for _ in range(substeps):
-            k1 = self.xdot(x, tau, g_T1)
-            k2 = self.xdot(x + 0.5 * hs * k1, tau, g_T1)
-            k3 = self.xdot(x + 0.5 * hs * k2, tau, g_T1)
-            k4 = self.xdot(x + hs * k3, tau, g_T1)
-            x = x + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return x[0]
+        return _rk4_kernel(np.asarray(x, float), np.ascontiguousarray(tau, dtype=float),
+                           np.ascontiguousarray(g_T1, dtype=float), float(dt), int(substeps),
+                           *self._args)

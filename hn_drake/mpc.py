@@ -32,6 +32,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -98,15 +99,20 @@ class MpcConfig:
     q_min_rad: tuple[float, ...] | None = None  # None: the plant's joint limits
     q_max_rad: tuple[float, ...] | None = None
     tol_defect: float = 1e-6
-    tol_step: float = 1e-6
+    tol_step: float = 1e-5  # N m: max |d tau| of the last SQP step
     max_sqp_iterations: int = 25
     osqp_max_iter: int = 10000
     osqp_eps: float = 1e-7
     fd_step: float = 1e-6
+    #: Where the dynamics are linearised: "all" collocation points, or once per
+    #: "interval"; None = "interval" in fast mode, "all" in reference mode.
+    jacobians: str | None = None
 
     def validate(self) -> None:
         if self.mode not in ("fast", "reference"):
             raise ValueError(f"MPC mode must be 'fast' or 'reference', got {self.mode!r}")
+        if self.jacobians not in (None, "all", "interval"):
+            raise ValueError(f"MPC jacobians must be 'all' or 'interval', got {self.jacobians!r}")
         if self.disturbance not in ("none", "hold"):
             raise ValueError(f"MPC disturbance must be 'none' or 'hold', got {self.disturbance!r}")
         self.weights = validate_weights(self.weights)
@@ -163,6 +169,7 @@ class CollocationMpc:
         N = self.scheme.N
         self._D = self.scheme.D
         self._w = self.scheme.w
+        self._jacobians = config.jacobians or ("interval" if config.mode == "fast" else "all")
         self.q_min = np.asarray(q_min, float)
         self.q_max = np.asarray(q_max, float)
         self.tau_min = np.asarray(config.tau_min_nm, float)
@@ -176,9 +183,6 @@ class CollocationMpc:
         if config.vestibular_weights is not None:
             wv = np.array([config.vestibular_weights[k] for k in VESTIBULAR_WEIGHT_NAMES])
             self._vest = np.sqrt(config.interval_s * self._w[:, None] * wv[None, :])
-        n = self.nx
-        self._G_const = np.kron(self._D[:, 1:], np.eye(n))  # (d n, d n)
-        self._R_x0 = -np.kron(self._D[:, :1], np.eye(n))  # (d n, n)
         # Shift of the plan by one update period (warm start).
         node_t = self.scheme.forecast_times(0.0)
         self._shift = self.scheme.interpolation_matrix(node_t + config.update_period_s)
@@ -232,30 +236,44 @@ class CollocationMpc:
 
     # -- one SQP step --------------------------------------------------------------
     def _linearize(self, g_T1):
-        """f, A, B (and vestibular rows) at the 40 collocation points."""
+        """f at the 40 collocation points; A, B (and vestibular rows) by forward
+        differences at every point (``jacobians="all"``) or once per interval at its
+        start node (``"interval"``, 3x cheaper; an inexact-Jacobian Newton step that
+        converges to the same solution, since the defects are always exact)."""
         N, d, n = self.scheme.N, self.scheme.d, self.nx
         Xc = self.X[:, 1:].reshape(N * d, n)
         Uc = np.repeat(self.U, d, axis=0)
         P = N * d
+        per_interval = self._jacobians == "interval"
+        Xj, Uj = (self.X[:, 0], self.U) if per_interval else (Xc, Uc)
+        L = len(Xj)
         eps = self.config.fd_step
-        Xb = np.repeat(Xc[None], 11, axis=0)  # base + 10 perturbations
+        Xb = np.repeat(Xj[None], 11, axis=0)  # base + 10 perturbations
         for i in range(10):
             Xb[i + 1, :, i] += eps
-        Xb = Xb.reshape(11 * P, n)
-        res = self.model.evaluate(Xb[:, :5], Xb[:, 5:], np.tile(Uc, (11, 1)), g_T1)
-        qdd = res["qdd"].reshape(11, P, 5)
-        f = np.concatenate([Xc[:, 5:], qdd[0]], axis=1)
-        A = np.zeros((P, n, n))
+        Xb = Xb.reshape(11 * L, n)
+        Ub = np.tile(Uj, (11, 1))
+        if per_interval:
+            Xb = np.concatenate([Xc, Xb])
+            Ub = np.concatenate([Uc, Ub])
+        res = self.model.evaluate(Xb[:, :5], Xb[:, 5:], Ub, g_T1)
+        off = P if per_interval else 0
+        qdd = res["qdd"][off:].reshape(11, L, 5)
+        f = np.concatenate([Xc[:, 5:], res["qdd"][:P]], axis=1)
+        A = np.zeros((L, n, n))
         A[:, :5, 5:] = np.eye(5)
         A[:, 5:, :] = np.transpose((qdd[1:] - qdd[0][None]) / eps, (1, 2, 0))
-        Minv = np.linalg.inv(res["M"][:P])
-        B = np.zeros((P, n, 5))
-        B[:, 5:, :] = Minv
+        B = np.zeros((L, n, 5))
+        B[:, 5:, :] = np.linalg.inv(res["M"][off:off + L])
         vest = None
         if self._vest is not None:
-            wh = res["w_head"].reshape(11, P, 3)
-            Jw = np.transpose((wh[1:] - wh[0][None]) / eps, (1, 2, 0))  # (P, 3, 10)
-            vest = (wh[0], Jw)
+            wh = res["w_head"][off:].reshape(11, L, 3)
+            Jw = np.transpose((wh[1:] - wh[0][None]) / eps, (1, 2, 0))  # (L, 3, 10)
+            if per_interval:
+                Jw = np.repeat(Jw, d, axis=0)
+            vest = (res["w_head"][:P], Jw)
+        if per_interval:
+            A, B = np.repeat(A, d, axis=0), np.repeat(B, d, axis=0)
         return f, A, B, vest
 
     def defects(self, g_T1=GRAVITY_W) -> np.ndarray:
@@ -274,52 +292,20 @@ class CollocationMpc:
         fk = f.reshape(N, d, n)
         r = np.einsum("ji,kin->kjn", self._D, self.X) - h * fk  # defects
         max_defect = float(np.max(np.abs(r)))
-        Ak = A.reshape(N, d, n, n)
-        G = np.repeat(self._G_const[None], N, axis=0)
-        for j in range(d):
-            G[:, j * n:(j + 1) * n, j * n:(j + 1) * n] -= h * Ak[:, j]
-        rhs = np.concatenate(
-            [
-                np.repeat(self._R_x0[None], N, axis=0),
-                h * B.reshape(N, d * n, 5),
-                -r.reshape(N, d * n, 1),
-            ],
-            axis=2,
-        )
-        sol = np.linalg.solve(G, rhs)
-        S, T, s = sol[:, :, :n], sol[:, :, n:n + 5], sol[:, :, n + 5]
         nz = self._nz
-        EX = np.zeros((N, d * n, nz))
-        eX = np.zeros((N, d * n))
-        E_start = np.zeros((n, nz))
-        e_start = np.asarray(x0, float) - self.X[0, 0]
-        for k in range(N):
-            EX[k] = S[k] @ E_start
-            EX[k][:, 5 * k:5 * k + 5] += T[k]
-            eX[k] = S[k] @ e_start + s[k]
-            E_start = EX[k][-n:]
-            e_start = eX[k][-n:]
-        EX4 = EX.reshape(N, d, n, nz)
-        eX4 = eX.reshape(N, d, n)
-        # Residuals F du + f0 (Gauss-Newton; exact for the quadratic terms).
-        F_rate = (self._sqrt_ww[None, :, :, None] * EX4[:, :, 5:, :]).reshape(-1, nz)
-        f_rate = (self._sqrt_ww[None] * (self.X[:, 1:, 5:] + eX4[:, :, 5:])).ravel()
-        F_list = [F_rate, np.diag(np.tile(self._sqrt_wt, N))]
-        f_list = [f_rate, (self._sqrt_wt[None] * self.U).ravel()]
+        EX, eX = _condense(self._D, A, B, r, h, np.asarray(x0, float) - self.X[0, 0], nz)
+        H, g, Aq, q_end = _assemble(EX, eX, self.X, self.U, self._sqrt_ww, self._sqrt_wt)
         if vest is not None:
+            # Vestibular conflict: residual sqrt(h w_j W_v) (omega_head + J_w dx).
+            EX4 = EX.reshape(N, d, n, nz)
+            eX4 = eX.reshape(N, d, n)
             w0, Jw = vest
             Jw4 = Jw.reshape(N, d, 3, n)
-            Fv = np.einsum("kjan,kjnz->kjaz", Jw4, EX4) * self._vest[None, :, :, None]
+            Fv = (np.einsum("kjan,kjnz->kjaz", Jw4, EX4) * self._vest[None, :, :, None])
             fv = (w0.reshape(N, d, 3) + np.einsum("kjan,kjn->kja", Jw4, eX4)) * self._vest[None]
-            F_list.append(Fv.reshape(-1, nz))
-            f_list.append(fv.ravel())
-        F = np.concatenate(F_list)
-        f0 = np.concatenate(f_list)
-        H = 2.0 * F.T @ F
-        g = 2.0 * F.T @ f0
-        # Joint-angle bounds at the end node of every interval.
-        Aq = EX4[:, d - 1, :5, :].reshape(N * 5, nz)
-        q_end = (self.X[:, d, :5] + eX4[:, d - 1, :5]).ravel()
+            Fv = Fv.reshape(-1, nz)
+            H += 2.0 * Fv.T @ Fv
+            g += 2.0 * Fv.T @ fv.ravel()
         lb_q = np.tile(self.q_min, N) - q_end
         ub_q = np.tile(self.q_max, N) - q_end
         u_flat = self.U.ravel()
@@ -379,6 +365,95 @@ class CollocationMpc:
         self.shift()
         self.stats.solve_ms.append((time.perf_counter() - t_start) * 1e3)
         return tau
+
+
+@numba.njit(cache=True)
+def _condense(D, A, B, r, h, dx0, nz):
+    """Eliminates the node states interval by interval.
+
+    Linearised collocation in interval k (j = 1..d):
+      sum_i D[j, i] dx_ki - h (A_kj dx_kj + B_kj du_k) = -r_kj,
+    solved for the d node deviations given dx_k0 and du_k; chaining dx_{k+1,0} =
+    dx_kd gives every node's deviation as EX du + eX (du: all N x 5 torque steps).
+    """
+    N, d, n = r.shape
+    dn = d * n
+    EX = np.zeros((N, dn, nz))
+    eX = np.zeros((N, dn))
+    E_start = np.zeros((n, nz))
+    e_start = dx0.copy()
+    G = np.empty((dn, dn))
+    rhs = np.empty((dn, n + 6))
+    for k in range(N):
+        G[:, :] = 0.0
+        rhs[:, :] = 0.0
+        for j in range(d):
+            for i in range(d):
+                for a in range(n):
+                    G[j * n + a, i * n + a] = D[j, i + 1]
+            Akj = A[k * d + j]
+            Bkj = B[k * d + j]
+            for a in range(n):
+                for b in range(n):
+                    G[j * n + a, j * n + b] -= h * Akj[a, b]
+                rhs[j * n + a, a] = -D[j, 0]
+                for b in range(5):
+                    rhs[j * n + a, n + b] = h * Bkj[a, b]
+                rhs[j * n + a, n + 5] = -r[k, j, a]
+        sol = np.linalg.solve(G, rhs)
+        S = np.ascontiguousarray(sol[:, :n])
+        EX[k] = S @ E_start
+        for a in range(dn):
+            for b in range(5):
+                EX[k, a, 5 * k + b] += sol[a, n + b]
+            acc = sol[a, n + 5]
+            for b in range(n):
+                acc += S[a, b] * e_start[b]
+            eX[k, a] = acc
+        E_start = EX[k, dn - n:].copy()
+        e_start = eX[k, dn - n:].copy()
+    return EX, eX
+
+
+@numba.njit(cache=True)
+def _assemble(EX, eX, X, U, sqrt_ww, sqrt_wt):
+    """Dense QP in du: H, g of the Gauss-Newton cost and the joint-angle rows.
+
+    Residuals (exact for these quadratic terms): sqrt(h w_j W_w,i) (v_kj,i + dv_kj,i)
+    at every collocation point and sqrt(h W_t,i) (tau_k,i + dtau_k,i) per interval.
+    Angle rows: q at the end node of every interval, q_end + Aq du.
+    """
+    N, dn, nz = EX.shape
+    d = sqrt_ww.shape[0]
+    n = dn // d
+    F = np.empty((N * d * 5, nz))
+    f0 = np.empty(N * d * 5)
+    row = 0
+    for k in range(N):
+        for j in range(d):
+            for i in range(5):
+                s = sqrt_ww[j, i]
+                rr = j * n + 5 + i
+                for z in range(nz):
+                    F[row, z] = s * EX[k, rr, z]
+                f0[row] = s * (X[k, j + 1, 5 + i] + eX[k, rr])
+                row += 1
+    H = 2.0 * (F.T @ F)
+    g = 2.0 * (F.T @ f0)
+    for k in range(N):
+        for i in range(5):
+            w = sqrt_wt[i] * sqrt_wt[i]
+            H[5 * k + i, 5 * k + i] += 2.0 * w
+            g[5 * k + i] += 2.0 * w * U[k, i]
+    Aq = np.empty((N * 5, nz))
+    q_end = np.empty(N * 5)
+    for k in range(N):
+        for i in range(5):
+            rr = (d - 1) * n + i
+            for z in range(nz):
+                Aq[5 * k + i, z] = EX[k, rr, z]
+            q_end[5 * k + i] = X[k, d, i] + eX[k, rr]
+    return H, g, Aq, q_end
 
 
 def effective_gravity_T1(trunk_state: np.ndarray | None, disturbance: str,

@@ -196,14 +196,14 @@ class Vestibular(LeafSystem):
         output.SetFromVector(self._raw(context))
 
     def _CalcOutput(self, context, output):
-        u = self._raw(context)
+        u = self._raw_port.Eval(context)  # cached: computed once per tick
         z = context.get_discrete_state(self._z_index).get_value()
         nc = self._canal.size
         y = np.concatenate([self._canal.output(z[:nc], u[:3]), self._oto.output(z[nc:], u[3:])])
         output.SetFromVector(y + self._noise(context))
 
     def _DoUpdate(self, context, discrete_state):
-        u = self._raw(context)
+        u = self._raw_port.Eval(context)
         z = context.get_discrete_state(self._z_index).get_value()
         nc = self._canal.size
         discrete_state.get_mutable_vector(self._z_index).SetFromVector(np.concatenate(
