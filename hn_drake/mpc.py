@@ -148,6 +148,7 @@ class SolverStats:
             "sqp_iterations_mean": self.sqp_iterations / max(self.solves, 1),
             "median_solve_ms": q(self.solve_ms, 50),
             "p95_solve_ms": q(self.solve_ms, 95),
+            "total_solve_s": sum(self.solve_ms) / 1e3,
             "share_linearize": sum(self.linearize_ms) / total,
             "share_condense": sum(self.condense_ms) / total,
             "share_qp": sum(self.qp_ms) / total,
@@ -208,6 +209,9 @@ class CollocationMpc:
         # Polishing off: it prints on every solve and the eps above already give
         # steps far below the SQP tolerance.
         self.options.SetOption(sid, "polishing", 0)
+        # A fixed rho-update interval: OSQP's default (0) times its own setup, which
+        # makes results depend on the machine's load (1e-9-level run-to-run noise).
+        self.options.SetOption(sid, "adaptive_rho_interval", 25)
         self.stats = SolverStats()
         self.reset()
 

@@ -14,7 +14,6 @@ is the SYNTHETIC twin in data/synthetic_twin (not human data).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import platform
 import sys
@@ -27,7 +26,6 @@ import hn_drake
 from hn_drake.analysis.frf import PAPER_FRFS, paper_frfs
 from hn_drake.analysis.metrics import FEVAL_NAMES, fevals, vafs
 from hn_drake.analysis.reference import ReferenceData, load_reference
-from hn_drake.perturbation import DEFAULT_LATERAL, MultisineSpec, TrunkMotion
 from hn_drake.scenario import CONFIGURATIONS, Scenario
 from hn_drake.simulate import simulate
 
@@ -38,21 +36,6 @@ TIME_PANELS = [("head_roll", "roll [deg]", np.degrees), ("head_yaw", "yaw [deg]"
                ("head_y", "y [mm]", lambda x: 1000 * x),
                ("head_wx", "wroll [deg/s]", np.degrees), ("head_wz", "wyaw [deg/s]", np.degrees),
                ("head_vy", "vy [mm/s]", lambda x: 1000 * x)]
-
-
-def _trunk_and_spec(ref: ReferenceData, duration: float, seed: int):
-    """The perturbation: the reference's multisine, else its T1, else the default."""
-    if "multisine" in ref.meta:
-        spec = MultisineSpec(**ref.meta["multisine"])
-        return TrunkMotion.multisine("y", spec, duration), spec.lines_hz(), spec.period_s
-    if ref.timeseries is not None and "t1_y" in ref.timeseries:
-        ts = ref.timeseries
-        X = np.zeros((len(ts), 6))
-        X[:, 1] = ts["t1_y"].to_numpy()
-        trunk = TrunkMotion(ts["t"].to_numpy() - ts["t"].iloc[0], X, "reference T1")
-        return trunk, ref.lines_hz, ref.period_s
-    spec = dataclasses.replace(DEFAULT_LATERAL, seed=seed)
-    return TrunkMotion.multisine("y", spec, duration), spec.lines_hz(), spec.period_s
 
 
 def _progress_bar(name: str, duration: float):
@@ -131,7 +114,7 @@ def run(configs, duration: float, mode: str, reference: Path, out: Path, html: b
         if c not in CONFIGURATIONS:
             raise ValueError(f"unknown configuration {c!r}; known: {sorted(CONFIGURATIONS)}")
     ref = load_reference(reference)  # validated before anything is written
-    trunk, lines, period = _trunk_and_spec(ref, duration, seed)
+    trunk, lines, period = ref.trunk_motion(duration, seed, "y")
     if lines is None:
         raise ValueError(f"reference {reference}: no multisine lines (meta.json lines_hz)")
     duration = min(duration, trunk.duration)

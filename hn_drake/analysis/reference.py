@@ -59,6 +59,28 @@ class ReferenceData:
     def period_s(self):
         return self.meta.get("period_s")
 
+    def trunk_motion(self, duration: float, seed: int = 0, coord: str = "y"):
+        """(TrunkMotion, lines_hz, period_s) of the perturbation to simulate: the
+        reference's own multisine (meta "multisine"), else its recorded T1 (``t1_<coord>``),
+        else the default multisine with ``seed``."""
+        import dataclasses
+
+        from hn_drake.perturbation import DEFAULT_LATERAL, MultisineSpec, TrunkMotion
+        from hn_drake.plant import TRUNK_COORDS
+
+        if "multisine" in self.meta:
+            spec = MultisineSpec(**self.meta["multisine"])
+            return TrunkMotion.multisine(coord, spec, duration), spec.lines_hz(), spec.period_s
+        col = f"t1_{coord}"
+        if self.timeseries is not None and col in self.timeseries:
+            ts = self.timeseries
+            X = np.zeros((len(ts), 6))
+            X[:, TRUNK_COORDS.index(coord)] = ts[col].to_numpy()
+            trunk = TrunkMotion(ts["t"].to_numpy() - ts["t"].iloc[0], X, "reference T1")
+            return trunk, self.lines_hz, self.period_s
+        spec = dataclasses.replace(DEFAULT_LATERAL, seed=seed)
+        return TrunkMotion.multisine(coord, spec, duration), spec.lines_hz(), spec.period_s
+
     def frfs(self, freqs, period_s=None) -> dict[str, pd.DataFrame]:
         """The reference FRFs: as given, else estimated from the time series."""
         if self.frf:

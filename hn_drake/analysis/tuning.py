@@ -1,0 +1,346 @@
+"""Multi-objective GA tuning of the ten MPC weights (pymoo NSGA-III).
+
+Objectives: the 12 Fevals of ``hn_drake.analysis.metrics`` against a reference
+data set, per scenario (multi-scenario tuning concatenates them, named
+``scenario:feval``).  Evaluations run in a local process pool (default) or on a
+Dask cluster; Drake objects are built inside each worker from plain data.
+State is checkpointed every generation (the algorithm pickled with dill,
+its random generator included) and an archive of every evaluation is kept, so a killed
+run resumes and loses at most the generation in flight; the resumed result
+equals the uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import dill
+import numpy as np
+import pandas as pd
+from pymoo.algorithms.moo.nsga3 import NSGA3
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.problem import Problem
+from pymoo.problems.static import StaticProblem
+from pymoo.util.ref_dirs import get_reference_directions
+
+from hn_drake.analysis.metrics import FEVAL_NAMES
+from hn_drake.mpc import PAPER_WEIGHTS, WEIGHT_NAMES
+
+#: Default search bounds of every weight: [0.5, 200], searched in log10.  The paper's
+#: optimum lies within 5-80 and its 2025 Pareto sets within about one decade of it;
+#: 0.5-200 leaves more than a decade on each side.  Weights are relative (scaling all
+#: ten leaves the optimum unchanged), so a log scale treats ratios evenly.
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {k: (0.5, 200.0) for k in WEIGHT_NAMES}
+PENALTY = 1e3  # objective value of a failed evaluation (counted in the archive)
+
+
+def validate_bounds(bounds: dict[str, tuple[float, float]], log_scale: bool) -> dict:
+    unknown = sorted(set(bounds) - set(WEIGHT_NAMES))
+    if unknown:
+        raise ValueError(
+            f"unknown weight name(s) in bounds: {unknown}; valid: {list(WEIGHT_NAMES)}")
+    out = dict(DEFAULT_BOUNDS)
+    for k, (lo, hi) in bounds.items():
+        lo, hi = float(lo), float(hi)
+        if not (np.isfinite(lo) and np.isfinite(hi)) or lo < 0 or hi <= lo:
+            raise ValueError(f"bad bounds for {k}: need 0 <= lower < upper, got ({lo}, {hi})")
+        if log_scale and lo <= 0:
+            raise ValueError(f"bounds for {k}: log-scale search needs lower > 0, got {lo}")
+        if hi > 1e6:
+            raise ValueError(f"bounds for {k}: upper {hi} exceeds the MPC's 1e6 limit")
+        out[k] = (lo, hi)
+    return out
+
+
+@dataclass
+class TuningSpec:
+    """What to tune against (plain data: sent to every worker)."""
+
+    references: dict[str, str]  # scenario name -> reference folder
+    duration: float = 60.0
+    mode: str = "fast"
+    config: str = "muscle"
+    seed: int = 0
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    log_scale: bool = True
+
+    def __post_init__(self):
+        if not self.references:
+            raise ValueError("TuningSpec needs at least one scenario -> reference")
+        for sc in self.references:
+            if sc not in SCENARIO_COORD:
+                raise ValueError(f"unknown tuning scenario {sc!r}; use {sorted(SCENARIO_COORD)}")
+        self.bounds = validate_bounds(self.bounds, self.log_scale)
+
+    @property
+    def objective_names(self) -> list[str]:
+        if len(self.references) == 1:
+            return list(FEVAL_NAMES)
+        return [f"{s}:{f}" for s in self.references for f in FEVAL_NAMES]
+
+    def xl_xu(self):
+        lo = np.array([self.bounds[k][0] for k in WEIGHT_NAMES])
+        hi = np.array([self.bounds[k][1] for k in WEIGHT_NAMES])
+        return (np.log10(lo), np.log10(hi)) if self.log_scale else (lo, hi)
+
+    def decode(self, x) -> dict[str, float]:
+        x = np.asarray(x, float)
+        w = 10.0 ** x if self.log_scale else x
+        return dict(zip(WEIGHT_NAMES, (float(v) for v in w), strict=True))
+
+    def encode(self, weights: dict[str, float]) -> np.ndarray:
+        w = np.array([weights[k] for k in WEIGHT_NAMES], float)
+        return np.log10(w) if self.log_scale else w
+
+
+#: Trunk coordinate moved in each tuning scenario.
+SCENARIO_COORD = {"lateral": "y", "anterior_posterior": "x"}
+_REFERENCE_CACHE: dict[str, object] = {}
+
+
+def evaluate_weights(weights: dict[str, float], spec: TuningSpec) -> tuple[list[float], str]:
+    """Simulates every scenario with ``weights``; returns (objectives, error text).
+
+    Runs in a worker: builds its own Drake objects.  A failure gives PENALTY values
+    and the error text (never silent).
+    """
+    from hn_drake.analysis.metrics import fevals
+    from hn_drake.analysis.reference import load_reference
+    from hn_drake.scenario import Scenario
+    from hn_drake.simulate import simulate
+
+    values: list[float] = []
+    try:
+        for sc_name, ref_path in spec.references.items():
+            ref = _REFERENCE_CACHE.get(ref_path)
+            if ref is None:
+                ref = _REFERENCE_CACHE.setdefault(ref_path, load_reference(ref_path))
+            trunk, lines, period = ref.trunk_motion(spec.duration, spec.seed,
+                                                    SCENARIO_COORD[sc_name])
+            sc = Scenario(name=sc_name, trunk=trunk, config=spec.config,
+                          duration=min(spec.duration, trunk.duration + 1e-9), mode=spec.mode,
+                          seed=spec.seed, weights=weights)
+            res = simulate(sc)
+            f = fevals(res.signals, ref, lines, period)
+            values.extend(f[n] for n in FEVAL_NAMES)
+        if not np.all(np.isfinite(values)):
+            bad = [n for n, v in zip(spec.objective_names, values, strict=True)
+                   if not np.isfinite(v)]
+            return [PENALTY] * len(spec.objective_names), f"non-finite objectives {bad}"
+        return [float(v) for v in values], ""
+    except Exception as e:  # noqa: BLE001 - any failure of a candidate is recorded
+        return [PENALTY] * len(spec.objective_names), f"{type(e).__name__}: {e}"
+
+
+def _evaluate_star(args):
+    return evaluate_weights(*args)
+
+
+class WeightTuningProblem(Problem):
+    """pymoo problem over the (log10) weights; evaluation through ``mapper``."""
+
+    def __init__(self, spec: TuningSpec, mapper: Callable | None = None):
+        xl, xu = spec.xl_xu()
+        super().__init__(n_var=len(WEIGHT_NAMES), n_obj=len(spec.objective_names), xl=xl,
+                         xu=xu)
+        self.spec = spec
+        self.mapper = mapper
+        self.last_errors: list[str] = []
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["mapper"] = None  # pools and Dask clients are reattached on resume
+        return state
+
+    def evaluate_population(self, X: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        args = [(self.spec.decode(x), self.spec) for x in X]
+        mapper = self.mapper or (lambda f, a: list(map(f, a)))
+        out = mapper(_evaluate_star, args)
+        F = np.array([o[0] for o in out], float)
+        return F, [o[1] for o in out]
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        F, errors = self.evaluate_population(X)
+        self.last_errors = errors
+        out["F"] = F
+
+
+# -- executors ----------------------------------------------------------------------
+
+def process_pool_mapper(workers: int):
+    """A map over a spawn-context process pool (Drake is built in each worker)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+
+    def mapper(f, args):
+        return list(pool.map(f, args))
+
+    mapper.close = pool.shutdown
+    return mapper
+
+
+def dask_mapper(address: str):
+    """A map on a Dask distributed cluster at ``address``."""
+    from distributed import Client
+
+    client = Client(address)
+
+    def mapper(f, args):
+        return client.gather(client.map(f, args, pure=False))
+
+    mapper.close = client.close
+    return mapper
+
+
+# -- the run ------------------------------------------------------------------------
+
+@dataclass
+class TuningRun:
+    spec: TuningSpec
+    out: Path
+    pop_size: int = 40
+    n_gen: int = 10
+    n_ref_dirs: int | None = None
+    seed: int = 1
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.out / "checkpoint.pkl"
+
+    @property
+    def archive_path(self) -> Path:
+        return self.out / "archive.csv"
+
+    def _new_algorithm(self, problem):
+        # >= n_obj + 1 directions: pymoo 0.6.2's energy method fails for fewer
+        # (its reduction sampling starts from an empty edge set).
+        n_dirs = self.n_ref_dirs or max(self.pop_size, problem.n_obj + 1)
+        ref_dirs = get_reference_directions("energy", problem.n_obj, n_dirs, seed=self.seed)
+        algo = NSGA3(ref_dirs=ref_dirs, pop_size=self.pop_size)
+        algo.setup(problem, termination=("n_gen", self.n_gen), seed=self.seed)
+        return algo
+
+    def _save_checkpoint(self, algo, archive_rows: int) -> None:
+        tmp = self.checkpoint_path.with_suffix(".tmp")
+        with open(tmp, "wb") as fh:
+            dill.dump({"algorithm": algo, "archive_rows": archive_rows,
+                         "spec": asdict(self.spec), "n_gen": self.n_gen}, fh)
+        os.replace(tmp, self.checkpoint_path)  # atomic: a kill leaves the old one
+
+    def _append_archive(self, gen: int, X, F, errors, start_id: int) -> int:
+        names = self.spec.objective_names
+        new = not self.archive_path.exists()
+        with open(self.archive_path, "a", newline="") as fh:
+            w = csv.writer(fh)
+            if new:
+                w.writerow(["eval", "generation", *WEIGHT_NAMES, *names, "ok", "error"])
+            for i, (x, f, e) in enumerate(zip(X, F, errors, strict=True)):
+                wts = self.spec.decode(x)
+                w.writerow([start_id + i, gen, *[f"{wts[k]:.10g}" for k in WEIGHT_NAMES],
+                            *[f"{v:.10g}" for v in f], int(not e), e])
+        return start_id + len(X)
+
+    def _truncate_archive(self, rows: int) -> None:
+        if not self.archive_path.exists():
+            return
+        df = pd.read_csv(self.archive_path, keep_default_na=False)
+        df.iloc[:rows].to_csv(self.archive_path, index=False)
+
+    def run(self, mapper: Callable | None = None, resume: bool = False,
+            progress: Callable[[int, int, int, np.ndarray], None] | None = None):
+        """Runs (or resumes) the GA; returns the final pymoo algorithm."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        if resume and self.checkpoint_path.exists():
+            with open(self.checkpoint_path, "rb") as fh:
+                state = dill.load(fh)
+            if state["spec"] != asdict(self.spec) or state["n_gen"] != self.n_gen:
+                raise ValueError("--resume: the checkpoint was made with other settings "
+                                 f"({self.checkpoint_path}); use the same options or a new --out")
+            algo = state["algorithm"]
+            n_rows = state["archive_rows"]
+            self._truncate_archive(n_rows)  # drop a generation that was not checkpointed
+        else:
+            if not resume:
+                for p in (self.checkpoint_path, self.archive_path):
+                    if p.exists():
+                        p.unlink()
+            problem = WeightTuningProblem(self.spec)
+            algo = self._new_algorithm(problem)
+            n_rows = 0
+        algo.problem.mapper = mapper
+        while algo.has_next():
+            pop = algo.ask()
+            X = pop.get("X")
+            F, errors = algo.problem.evaluate_population(X)
+            Evaluator().eval(StaticProblem(algo.problem, F=F), pop)
+            algo.tell(infills=pop)
+            n_rows = self._append_archive(algo.n_gen - 1, X, F, errors, n_rows)
+            self._save_checkpoint(algo, n_rows)
+            if progress is not None:
+                progress(algo.n_gen - 1, self.n_gen, n_rows, np.min(F, axis=0))
+        return algo
+
+
+def compromise(F: np.ndarray) -> int:
+    """Index of the compromise solution: minimum sum of objectives normalised to
+    [0, 1] over the Pareto set (min-max per objective; constant ones count 0)."""
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    return int(np.argmin(((F - lo) / span).sum(axis=1)))
+
+
+def write_results(algo, spec: TuningSpec, out: Path) -> dict:
+    """pareto.csv, compromise.json and figures from a finished run."""
+    opt = algo.opt
+    X, F = opt.get("X"), opt.get("F")
+    names = spec.objective_names
+    rows = [{**spec.decode(x), **dict(zip(names, f, strict=True))}
+            for x, f in zip(X, F, strict=True)]
+    pareto = pd.DataFrame(rows)
+    pareto.to_csv(out / "pareto.csv", index=False)
+    i = compromise(F)
+    best = {"rule": "minimum sum of objectives min-max normalised over the Pareto set",
+            "weights": spec.decode(X[i]), "objectives": dict(zip(names, map(float, F[i]),
+                                                                  strict=True)),
+            "paper_weights": PAPER_WEIGHTS, "pareto_size": len(X)}
+    (out / "compromise.json").write_text(json.dumps(best, indent=2))
+    _plots(pareto, names, i, out / "figures")
+    return best
+
+
+def _plots(pareto: pd.DataFrame, names: Sequence[str], best: int, fig_dir: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    for cols, fname, title, log in (
+        (list(names), "pareto_objectives.png", "Pareto set: objectives (min-max normalised)",
+         False),
+        (list(WEIGHT_NAMES), "pareto_weights.png", "Pareto set: MPC weights", True),
+    ):
+        V = pareto[cols].to_numpy(float)
+        if log:
+            V = np.log10(V)
+        lo, hi = V.min(axis=0), V.max(axis=0)
+        Vn = (V - lo) / np.where(hi > lo, hi - lo, 1.0)
+        fig, ax = plt.subplots(figsize=(11, 4.5))
+        for r in range(len(Vn)):
+            ax.plot(range(len(cols)), Vn[r], color="0.6", lw=0.8, alpha=0.6)
+        ax.plot(range(len(cols)), Vn[best], color="C3", lw=2.5, label="compromise")
+        ax.set_xticks(range(len(cols)))
+        ax.set_xticklabels(cols, rotation=45, ha="right")
+        ax.set_ylabel("normalised" + (" log10" if log else ""))
+        ax.set_title(title)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(fig_dir / fname, dpi=110)
+        plt.close(fig)

@@ -1,0 +1,114 @@
+"""Tune the ten MPC weights against reference data (multi-objective GA, pymoo).
+
+    python -m hn_drake.tune_lateral --out DIR [--reference DIR] [--scenario lateral[=DIR]]...
+        [--pop-size 40] [--generations 10] [--duration 60] [--mode fast] [--workers 2]
+        [--dask ADDRESS] [--resume] [--bounds name=lo:hi,...] [--linear]
+
+Writes DIR/archive.csv (every evaluation), DIR/pareto.csv, DIR/compromise.json
+(rule: minimum normalised objective sum), DIR/figures/*.png and a checkpoint
+(DIR/checkpoint.pkl) after every generation; ``--resume`` continues a killed run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from hn_drake.analysis.tuning import (
+    TuningRun,
+    TuningSpec,
+    dask_mapper,
+    process_pool_mapper,
+    write_results,
+)
+from hn_drake.run_lateral import DEFAULT_REFERENCE
+
+
+def _parse_bounds(text: str | None) -> dict:
+    out = {}
+    if not text:
+        return out
+    for item in text.split(","):
+        try:
+            name, rng = item.split("=")
+            lo, hi = rng.split(":")
+            out[name.strip()] = (float(lo), float(hi))
+        except ValueError as e:
+            raise ValueError(f"--bounds item {item!r}: use name=lower:upper") from e
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=Path("runs/tuning"))
+    ap.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE,
+                    help="reference of the lateral scenario (default: the SYNTHETIC twin)")
+    ap.add_argument("--scenario", action="append", default=None,
+                    help="scenario[=reference folder]; repeat for multi-scenario tuning")
+    ap.add_argument("--pop-size", type=int, default=40)
+    ap.add_argument("--generations", type=int, default=10)
+    ap.add_argument("--ref-dirs", type=int, default=None, help="NSGA-III reference directions")
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--mode", default="fast", choices=("fast", "reference"))
+    ap.add_argument("--config", default="muscle")
+    ap.add_argument("--workers", type=int, default=2, help="local processes (1: serial)")
+    ap.add_argument("--dask", default=None, help="Dask scheduler address (tcp://host:port)")
+    ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--bounds", default=None, help="name=lo:hi,... (default 0.5:200 each)")
+    ap.add_argument("--linear", action="store_true", help="search weights linearly, not log10")
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args(argv)
+    try:
+        refs = {}
+        for item in args.scenario or ["lateral"]:
+            name, _, path = item.partition("=")
+            refs[name] = str(Path(path) if path else args.reference)
+        spec = TuningSpec(references=refs, duration=args.duration, mode=args.mode,
+                          config=args.config, bounds=_parse_bounds(args.bounds),
+                          log_scale=not args.linear)
+        for path in refs.values():
+            from hn_drake.analysis.reference import load_reference
+
+            load_reference(path)  # fail before any worker starts
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    run = TuningRun(spec, args.out, pop_size=args.pop_size, n_gen=args.generations,
+                    n_ref_dirs=args.ref_dirs, seed=args.seed)
+    mapper = dask_mapper(args.dask) if args.dask else (
+        process_pool_mapper(args.workers) if args.workers > 1 else None)
+    from tqdm import tqdm
+
+    bar = tqdm(total=args.generations, desc="generations", file=sys.stderr)
+    names = spec.objective_names
+
+    def progress(gen, total, n_eval, best):
+        bar.n = gen
+        bar.set_postfix_str(f"evals {n_eval}, best " + " ".join(
+            f"{n}={v:.3g}" for n, v in list(zip(names, best, strict=True))[:4]))
+        bar.refresh()
+
+    try:
+        algo = run.run(mapper, resume=args.resume, progress=progress)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    finally:
+        bar.close()
+        if mapper is not None:
+            mapper.close()
+    best = write_results(algo, spec, args.out)
+    print(f"Pareto set: {best['pareto_size']} solutions; compromise ({best['rule']}):")
+    for k, v in best["weights"].items():
+        print(f"  {k:4s} {v:9.3f}   (paper {best['paper_weights'][k]:.2f})")
+    worst = np.max(list(best["objectives"].values()))
+    print(f"largest objective at the compromise: {worst:.4g}")
+    print(f"wrote {args.out}/ (archive.csv pareto.csv compromise.json figures/)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
