@@ -16,21 +16,26 @@ import os
 import platform
 from pathlib import Path
 
+from hn_drake.plant import PlantConfig
 from hn_drake.scenario import Scenario
 from hn_drake.simulate import simulate
 
 
-def bench(duration: float, modes=("fast", "reference"), config: str = "muscle") -> list[dict]:
+def bench(duration: float, modes=("fast", "reference"), config: str = "muscle",
+          limits=(True, False)) -> list[dict]:
     rows = []
     simulate(Scenario.lateral(config=config, duration=0.2))  # warm the compiled kernels
-    res = simulate(Scenario.lateral(config="passive", duration=duration))
-    rows.append({"case": "passive (plant + sensors + estimator)", "rtf": res.rtf})
-    for mode in modes:
-        res = simulate(Scenario.lateral(config=config, duration=duration, mode=mode))
+    for lim in limits:
+        plant = PlantConfig(joint_limits=lim)
+        res = simulate(Scenario.lateral(config="passive", duration=duration, plant=plant))
+        rows.append({"case": f"passive, limits {'on' if lim else 'off'}", "rtf": res.rtf})
+    for mode, lim in [(m, lim) for lim in limits for m in modes]:
+        res = simulate(Scenario.lateral(config=config, duration=duration, mode=mode,
+                                        plant=PlantConfig(joint_limits=lim)))
         st = res.solver_stats
         mpc_wall = st["total_solve_s"]
         rows.append({
-            "case": f"{config}, {mode}",
+            "case": f"{config}, {mode}, limits {'on' if lim else 'off'}",
             "rtf": res.rtf,
             "solves": st["solves"],
             "failures": st["failures"],
@@ -51,9 +56,12 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--modes", default="fast,reference")
     ap.add_argument("--config", default="muscle")
+    ap.add_argument("--joint-limits", default="on,off",
+                    help="plant joint limits to bench: on, off or on,off")
     ap.add_argument("--out", type=Path, default=Path("bench/results.json"))
     args = ap.parse_args(argv)
-    rows = bench(args.duration, tuple(args.modes.split(",")), args.config)
+    limits = tuple(x.strip() == "on" for x in args.joint_limits.split(","))
+    rows = bench(args.duration, tuple(args.modes.split(",")), args.config, limits)
     info = {"duration_s": args.duration, "python": platform.python_version(),
             "cpu_count": os.cpu_count(), "machine": platform.machine(), "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -165,10 +165,9 @@ def AddHeadNeck(builder: DiagramBuilder, scenario: Scenario, *, include_controll
     terms = []
     controller = None
     if ctrl_cfg.mpc and include_controller:
-        q_lo = np.array([j.position_lower_limits()[0] for j in hn.neck_joints])
-        q_hi = np.array([j.position_upper_limits()[0] for j in hn.neck_joints])
         cfg = scenario.mpc_config()
-        controller = builder.AddSystem(MpcController(model, cfg, q_lo, q_hi))
+        controller = builder.AddSystem(
+            MpcController(model, cfg, hn.neck_q_lower, hn.neck_q_upper))
         controller.set_name("mpc")
         builder.Connect(estimator.get_estimated_state_output_port(),
                         controller.get_estimated_state_input_port())

@@ -82,6 +82,10 @@ class PlantConfig:
     trunk_kp: tuple[float, float] = (1e7, 1e6)
     trunk_kd: tuple[float, float] = (2e4, 2e3)
     q_initial_rad: tuple[float, ...] = field(default_factory=lambda: tuple(Q_INITIAL_RAD))
+    #: Enforce the SDF joint limits in the plant (SAP limit constraints).  They cost
+    #: ~3x the plant step; off, the results are identical while the joints stay
+    #: inside the limits (tests/test_plant.py), and simulate() reports any excursion.
+    joint_limits: bool = True
 
     def validate(self) -> None:
         if self.trunk not in ("prescribed", "welded"):
@@ -127,6 +131,9 @@ class HeadNeckPlant:
     #: columns of the actuation vector u for the neck (5) and trunk (6) actuators
     neck_u_index: np.ndarray
     trunk_u_index: np.ndarray
+    #: the SDF joint limits [rad] (kept even where the plant does not enforce them)
+    neck_q_lower: np.ndarray = None
+    neck_q_upper: np.ndarray = None
 
     @property
     def num_states(self) -> int:
@@ -220,7 +227,11 @@ def add_head_neck_plant(builder, config: PlantConfig | None = None) -> HeadNeckP
         trunk_joints = _add_trunk_driver(plant, t1, config)
 
     neck_joints = [plant.GetJointByName(n, model) for n in NECK_JOINTS]
+    q_lower = np.array([j.position_lower_limits()[0] for j in neck_joints])
+    q_upper = np.array([j.position_upper_limits()[0] for j in neck_joints])
     for i, joint in enumerate(neck_joints):
+        if not config.joint_limits:
+            joint.set_position_limits([-np.inf], [np.inf])
         if config.damping_nms_per_rad is not None:
             joint.set_default_damping(float(config.damping_nms_per_rad[i]))
         k = float(config.stiffness_nm_per_rad[i])
@@ -260,6 +271,8 @@ def add_head_neck_plant(builder, config: PlantConfig | None = None) -> HeadNeckP
         trunk_v_index=v_index(trunk_joints),
         neck_u_index=u_index(neck_joints),
         trunk_u_index=u_index(trunk_joints),
+        neck_q_lower=q_lower,
+        neck_q_upper=q_upper,
     )
     for j, q0 in zip(neck_joints, config.q_initial_rad, strict=True):
         j.set_default_angle(float(q0))

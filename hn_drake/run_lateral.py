@@ -26,6 +26,7 @@ import hn_drake
 from hn_drake.analysis.frf import PAPER_FRFS, paper_frfs
 from hn_drake.analysis.metrics import FEVAL_NAMES, fevals, vafs
 from hn_drake.analysis.reference import ReferenceData, load_reference
+from hn_drake.plant import PlantConfig
 from hn_drake.scenario import CONFIGURATIONS, Scenario
 from hn_drake.simulate import simulate
 
@@ -109,7 +110,7 @@ def _figures(out: Path, sims: dict, ref: ReferenceData, frfs: dict, ref_frf: dic
 
 
 def run(configs, duration: float, mode: str, reference: Path, out: Path, html: bool,
-        seed: int, progress: bool = True) -> dict:
+        seed: int, progress: bool = True, joint_limits: bool = True) -> dict:
     for c in configs:
         if c not in CONFIGURATIONS:
             raise ValueError(f"unknown configuration {c!r}; known: {sorted(CONFIGURATIONS)}")
@@ -125,7 +126,7 @@ def run(configs, duration: float, mode: str, reference: Path, out: Path, html: b
     meshcat = None
     for i, c in enumerate(configs):
         sc = Scenario(name="lateral", trunk=trunk, config=c, duration=duration, mode=mode,
-                      seed=seed)
+                      seed=seed, plant=PlantConfig(joint_limits=joint_limits))
         bar, cb = _progress_bar(c, duration) if progress else (None, None)
         if html and i == 0:
             from pydrake.geometry import StartMeshcat
@@ -161,7 +162,8 @@ def run(configs, duration: float, mode: str, reference: Path, out: Path, html: b
         "reference": {"path": str(reference), "kind": ref.kind, "label": ref.label,
                       "description": ref.meta.get("description", "")},
         "multisine_lines_hz": [float(f) for f in lines], "period_s": period,
-        "configs": {c: {"rtf": r.rtf, "wall_s": r.wall_s,
+        "joint_limits": joint_limits,
+        "configs": {c: {"rtf": r.rtf, "wall_s": r.wall_s, "warnings": r.warnings,
                         "solver_failures": r.solver_stats.get("failures", 0),
                         "solver_stats": r.solver_stats} for c, r in results.items()},
         "rtf": {c: r.rtf for c, r in results.items()},
@@ -189,11 +191,14 @@ def main(argv=None) -> int:
     ap.add_argument("--html", action="store_true", help="write animation.html (Meshcat)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--no-joint-limits", action="store_true",
+                    help="plant does not enforce joint limits (faster; excursions reported)")
     args = ap.parse_args(argv)
     configs = [c.strip() for c in args.config.split(",") if c.strip()]
     try:
         summary = run(configs, args.duration, args.mode, args.reference, args.out, args.html,
-                      args.seed, progress=not args.no_progress)
+                      args.seed, progress=not args.no_progress,
+                      joint_limits=not args.no_joint_limits)
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -202,7 +207,8 @@ def main(argv=None) -> int:
     with pd.option_context("display.width", 200, "display.float_format", "{:.4g}".format):
         print(m.to_string())
     for c, d in summary["configs"].items():
-        print(f"{c}: RTF {d['rtf']:.3f} (wall s / sim s), MPC failures {d['solver_failures']}")
+        print(f"{c}: RTF {d['rtf']:.3f} (wall s / sim s), MPC failures {d['solver_failures']}"
+              + "".join(f"; WARNING {w}" for w in d["warnings"]))
     print(f"wrote {args.out}/ (timeseries.csv frf.csv metrics.csv summary.json "
           f"{' '.join(summary['figures'])}{' animation.html' if args.html else ''})")
     return 0

@@ -36,6 +36,9 @@ class SimulationResult:
     rtf: float
     wall_s: float
     solver_stats: dict = field(default_factory=dict)
+    #: problems worth a user's attention (e.g. a joint beyond its SDF limit while the
+    #: plant did not enforce limits); empty when none.
+    warnings: list = field(default_factory=list)
 
 
 def build(scenario: Scenario, meshcat=None):
@@ -81,8 +84,16 @@ def simulate(scenario: Scenario, progress: Callable[[float, float], None] | None
     signals = _signals(scenario, hns, {k: v.FindLog(context) for k, v in logs.items()})
     stats = hns.controller.stats.summary() if hns.controller is not None else {
         "solves": 0, "failures": 0, "not_converged": 0}
+    warnings = []
+    q = signals[[f"q_{j}" for j in NECK_JOINTS]].to_numpy()
+    lo, hi = hns.hn.neck_q_lower, hns.hn.neck_q_upper
+    beyond = [j for i, j in enumerate(NECK_JOINTS)
+              if np.any(q[:, i] < lo[i]) or np.any(q[:, i] > hi[i])]
+    if beyond:
+        how = "enforced" if scenario.plant.joint_limits else "NOT enforced (joint_limits=False)"
+        warnings.append(f"joint(s) {beyond} left their SDF limits; limits {how}")
     return SimulationResult(scenario=scenario, signals=signals, rtf=wall / scenario.duration,
-                            wall_s=wall, solver_stats=stats)
+                            wall_s=wall, solver_stats=stats, warnings=warnings)
 
 
 def _signals(scenario: Scenario, hns, logs) -> pd.DataFrame:

@@ -222,3 +222,22 @@ def test_passive_api_smoke():
         assert c in s.columns
     assert res.rtf > 0 and res.solver_stats["solves"] == 0
     assert np.all(s[[f"tau_{j}" for j in NECK_JOINTS]].to_numpy() == 0)
+
+
+def test_disabling_joint_limits_is_exact_inside_the_limits():
+    base = Scenario.lateral(config="muscle", duration=2.0, spec=SHORT_SPEC)
+    free = Scenario.lateral(config="muscle", duration=2.0, spec=SHORT_SPEC,
+                            plant=PlantConfig(joint_limits=False))
+    a, b = simulate(base), simulate(free)
+    assert not a.warnings and not b.warnings
+    for col in ("head_roll", "head_y", "q_upper_roll", "tau_lower_roll"):
+        # Far from the limits SAP's limit constraints carry no force: same numbers.
+        np.testing.assert_allclose(a.signals[col], b.signals[col], rtol=0, atol=1e-9)
+
+
+def test_limit_excursion_is_reported_when_limits_are_off():
+    sc = Scenario.posture(config="passive", duration=1.0,
+                          plant=PlantConfig(joint_limits=False),
+                          tau_disturbance_nm=(0.0, 0.0, 8.0, 0.0, 0.0))
+    res = simulate(sc)
+    assert res.warnings and "upper_roll" in res.warnings[0] and "NOT enforced" in res.warnings[0]
