@@ -7,7 +7,9 @@ A reduced version of the paper's study so that it fits a 2-core machine: a
 4 s-period multisine (0.25-8 Hz), 12 s simulations (two periods after the
 transient one), fast MPC mode.  Reports, for the compromise solution, the ratio
 recovered / generating weight and the best-fitting archive member; a weight
-counts as identified when the compromise is within 10 % of it.
+counts as identified when the compromise is within 10 % of it.  ``ty1`` is held
+at its generating value to fix the scale (the MPC's optimum depends on the
+weights' ratios only).
 """
 
 import argparse
@@ -39,7 +41,10 @@ def main(argv=None) -> int:
     ref_dir = args.out / "reference_synthetic"
     if not (ref_dir / "meta.json").exists():
         make_synthetic_twin(duration=args.duration, mode="fast", spec=SPEC).save(ref_dir)
-    spec = TuningSpec(references={"lateral": str(ref_dir)}, duration=args.duration)
+    # ty1 held at its generating value: the MPC's optimum is blind to the weights'
+    # common scale, so only ratios to one weight can be recovered.
+    spec = TuningSpec(references={"lateral": str(ref_dir)}, duration=args.duration,
+                      fixed={"ty1": PAPER_WEIGHTS["ty1"]})
     run = TuningRun(spec, args.out, pop_size=args.pop_size, n_gen=args.generations, seed=1)
     mapper = process_pool_mapper(args.workers) if args.workers > 1 else None
     t0 = time.time()

@@ -41,6 +41,19 @@ def _parse_bounds(text: str | None) -> dict:
     return out
 
 
+def _parse_fixed(text: str | None) -> dict:
+    out = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        try:
+            name, value = item.split("=")
+            out[name.strip()] = float(value)
+        except ValueError as e:
+            raise ValueError(f"--fix item {item!r}: use name=value") from e
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path("runs/tuning"))
@@ -59,6 +72,9 @@ def main(argv=None) -> int:
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--bounds", default=None, help="name=lo:hi,... (default 0.5:200 each)")
     ap.add_argument("--linear", action="store_true", help="search weights linearly, not log10")
+    ap.add_argument("--fix", default=None,
+                    help="name=value,... weights held constant (e.g. ty1=78.92 fixes the "
+                         "scale, to which the MPC optimum is blind)")
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args(argv)
     try:
@@ -68,7 +84,7 @@ def main(argv=None) -> int:
             refs[name] = str(Path(path) if path else args.reference)
         spec = TuningSpec(references=refs, duration=args.duration, mode=args.mode,
                           config=args.config, bounds=_parse_bounds(args.bounds),
-                          log_scale=not args.linear)
+                          log_scale=not args.linear, fixed=_parse_fixed(args.fix))
         for path in refs.values():
             from hn_drake.analysis.reference import load_reference
 

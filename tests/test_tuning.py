@@ -142,3 +142,23 @@ def test_importance_ranks_the_two_weights_that_matter():
     top2 = table.loc["roll", list(TABLE2_ORDER)].sort_values(ascending=False).index[:2]
     assert set(top2) == {"wx1", "ty1"}
     assert table.loc["roll", "oob_r2"] > 0.9
+
+
+def test_fixed_weights_leave_the_search(tiny_reference):
+    spec = TuningSpec(references={"lateral": str(tiny_reference)}, fixed={"ty1": 78.92})
+    assert "ty1" not in spec.free_names and len(spec.free_names) == 9
+    w = spec.decode(spec.encode(PAPER_WEIGHTS))
+    assert w["ty1"] == 78.92 and w["tx1"] == pytest.approx(PAPER_WEIGHTS["tx1"])
+    assert WeightTuningProblem(spec).n_var == 9
+    with pytest.raises(ValueError, match="unknown weight name"):
+        TuningSpec(references={"lateral": str(tiny_reference)}, fixed={"tyy": 1.0})
+
+
+def test_mpc_optimum_is_blind_to_the_weights_scale():
+    # Why one weight is fixed in the twin experiment: scaling all ten weights by 7
+    # leaves the closed loop unchanged (up to solver tolerance).
+    spec = MultisineSpec(f_min_hz=1.0, f_max_hz=8.0, num_lines=8, period_s=1.0, rms=0.35)
+    a = simulate(Scenario.lateral(duration=1.0, spec=spec)).signals
+    b = simulate(Scenario.lateral(duration=1.0, spec=spec,
+                                  weights={k: 7 * v for k, v in PAPER_WEIGHTS.items()})).signals
+    assert np.max(np.abs(a["head_roll"] - b["head_roll"])) < 1e-6 * np.ptp(a["head_roll"]) + 1e-9

@@ -68,6 +68,10 @@ class TuningSpec:
     seed: int = 0
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     log_scale: bool = True
+    #: Weights held constant (left out of the search).  The MPC's optimum depends
+    #: only on the weights' ratios (scaling J changes nothing), so fixing one weight
+    #: removes that degeneracy; the others are then identifiable at most as ratios.
+    fixed: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
         if not self.references:
@@ -76,6 +80,18 @@ class TuningSpec:
             if sc not in SCENARIO_COORD:
                 raise ValueError(f"unknown tuning scenario {sc!r}; use {sorted(SCENARIO_COORD)}")
         self.bounds = validate_bounds(self.bounds, self.log_scale)
+        unknown = sorted(set(self.fixed) - set(WEIGHT_NAMES))
+        if unknown:
+            raise ValueError(f"unknown weight name(s) in fixed: {unknown}")
+        for k, v in self.fixed.items():
+            if not (np.isfinite(v) and 0 <= v <= 1e6):
+                raise ValueError(f"fixed weight {k}={v!r} out of range 0..1e6")
+        if len(self.fixed) >= len(WEIGHT_NAMES):
+            raise ValueError("every weight is fixed: nothing to tune")
+
+    @property
+    def free_names(self) -> list[str]:
+        return [k for k in WEIGHT_NAMES if k not in self.fixed]
 
     @property
     def objective_names(self) -> list[str]:
@@ -84,17 +100,19 @@ class TuningSpec:
         return [f"{s}:{f}" for s in self.references for f in FEVAL_NAMES]
 
     def xl_xu(self):
-        lo = np.array([self.bounds[k][0] for k in WEIGHT_NAMES])
-        hi = np.array([self.bounds[k][1] for k in WEIGHT_NAMES])
+        lo = np.array([self.bounds[k][0] for k in self.free_names])
+        hi = np.array([self.bounds[k][1] for k in self.free_names])
         return (np.log10(lo), np.log10(hi)) if self.log_scale else (lo, hi)
 
     def decode(self, x) -> dict[str, float]:
+        """Decision vector (free weights) -> all ten weights."""
         x = np.asarray(x, float)
         w = 10.0 ** x if self.log_scale else x
-        return dict(zip(WEIGHT_NAMES, (float(v) for v in w), strict=True))
+        free = dict(zip(self.free_names, (float(v) for v in w), strict=True))
+        return {k: float(self.fixed[k]) if k in self.fixed else free[k] for k in WEIGHT_NAMES}
 
     def encode(self, weights: dict[str, float]) -> np.ndarray:
-        w = np.array([weights[k] for k in WEIGHT_NAMES], float)
+        w = np.array([weights[k] for k in self.free_names], float)
         return np.log10(w) if self.log_scale else w
 
 
@@ -146,7 +164,7 @@ class WeightTuningProblem(Problem):
 
     def __init__(self, spec: TuningSpec, mapper: Callable | None = None):
         xl, xu = spec.xl_xu()
-        super().__init__(n_var=len(WEIGHT_NAMES), n_obj=len(spec.objective_names), xl=xl,
+        super().__init__(n_var=len(spec.free_names), n_obj=len(spec.objective_names), xl=xl,
                          xu=xu)
         self.spec = spec
         self.mapper = mapper
