@@ -105,14 +105,18 @@ class Somatosensory(LeafSystem):
         config.validate()
         self._config = config
         self._in_port = self.DeclareVectorInputPort("neck_state", 10)
-        n = max(config.soma_delay_ticks, 0)
+        n = config.soma_delay_ticks
         self._delay = n
-        if n == 0 and config.soma_noise_std == 0:
+        if n == 0:
+            # Feedthrough (noise, if any, drawn per CNS tick from the seed).
             self._out_port = self.DeclareVectorOutputPort("sensed_state", 10, self._CalcDirect)
         else:
-            buf = np.tile(np.asarray(x_initial, float), n + 1)
+            # Ring of the last n samples; the output is the oldest: x(t - n tick).
+            buf = np.tile(np.asarray(x_initial, float), n)
             self._buf_index = self.DeclareDiscreteState(BasicVector(buf))
-            self._out_port = self.DeclareStateOutputPort("sensed_state", self._buf_index)
+            self._out_port = self.DeclareVectorOutputPort(
+                "sensed_state", 10, self._CalcDelayed,
+                prerequisites_of_calc={self.xd_ticket()})
             self.DeclarePeriodicDiscreteUpdateEvent(config.tick_s, 0.0, self._DoUpdate)
 
     def get_neck_state_input_port(self):
@@ -121,19 +125,23 @@ class Somatosensory(LeafSystem):
     def get_sensed_state_output_port(self):
         return self._out_port
 
+    def _noisy(self, context, x) -> np.ndarray:
+        if self._config.soma_noise_std == 0:
+            return np.asarray(x)
+        tick = int(round(context.get_time() / self._config.tick_s))
+        rng = np.random.default_rng([self._config.seed, 1, tick])
+        return x + rng.normal(0.0, self._config.soma_noise_std, 10)
+
     def _CalcDirect(self, context, output):
-        output.SetFromVector(self._in_port.Eval(context))
+        output.SetFromVector(self._noisy(context, self._in_port.Eval(context)))
+
+    def _CalcDelayed(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._buf_index).get_value()[:10])
 
     def _DoUpdate(self, context, discrete_state):
-        # Output = oldest buffer entry; the newest sample goes in at the back.
-        x = np.array(self._in_port.Eval(context))
-        if self._config.soma_noise_std > 0:
-            tick = int(round(context.get_time() / self._config.tick_s))
-            rng = np.random.default_rng([self._config.seed, 1, tick])
-            x = x + rng.normal(0.0, self._config.soma_noise_std, 10)
+        x = self._noisy(context, np.array(self._in_port.Eval(context)))
         buf = discrete_state.get_vector(0).CopyToVector().reshape(-1, 10)
-        buf = np.vstack([buf[1:], x[None]]) if self._delay > 0 else x[None]
-        discrete_state.get_mutable_vector(0).SetFromVector(buf.ravel())
+        discrete_state.get_mutable_vector(0).SetFromVector(np.vstack([buf[1:], x[None]]).ravel())
 
 
 class Vestibular(LeafSystem):

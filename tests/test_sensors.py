@@ -102,3 +102,21 @@ def test_named_configurations_run_under_lateral_multisine():
         res = simulate(Scenario.lateral(config=cfg, duration=1.0, spec=SHORT_SPEC))
         assert res.solver_stats["failures"] == 0
         assert np.ptp(res.signals["head_roll"]) > 1e-4
+
+
+def test_somatosensory_delay_and_noise_reach_the_estimator():
+    spec = SHORT_SPEC
+    base = simulate(Scenario.lateral(config="passive", duration=1.0, spec=spec)).signals
+    late = simulate(Scenario.lateral(config="passive", duration=1.0, spec=spec,
+                                     sensors=SensorConfig(soma_delay_ticks=3))).signals
+    noisy = simulate(Scenario.lateral(config="passive", duration=1.0, spec=spec,
+                                      sensors=SensorConfig(soma_noise_std=1e-3, seed=4))).signals
+    c = "conflict_q_lower_roll"
+    # Passive plant: the same motion; with a 3-tick (30 ms) delay the estimator sees the
+    # same sensed sequence 3 ticks later, so its conflicts are the undelayed ones shifted.
+    np.testing.assert_allclose(late[c].to_numpy()[6:], base[c].to_numpy()[3:-3], atol=1e-12)
+    assert base[c].abs().max() > 1e-5
+    assert noisy[c].std() > 5e-4  # white noise of 1e-3 rad shows in the conflict
+    again = simulate(Scenario.lateral(config="passive", duration=1.0, spec=spec,
+                                      sensors=SensorConfig(soma_noise_std=1e-3, seed=4))).signals
+    np.testing.assert_array_equal(noisy[c], again[c])  # seeded: reproducible
