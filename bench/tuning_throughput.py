@@ -3,9 +3,10 @@ with a local Dask cluster of 2 workers (not a test).
 
     python bench/tuning_throughput.py [--duration 10] [--evals 8]
 
-Each evaluation simulates ``--duration`` s of the lateral multisine (fast mode)
-against the synthetic twin (default 60 s reference, truncated) and computes
-the 12 Fevals.  Parallel efficiency = rate(n workers) / (n x rate(1 worker)).
+Each evaluation simulates ``--duration`` s of a 4 s-period lateral multisine
+(fast mode) against a SYNTHETIC twin made for it, and computes the 12 Fevals;
+the rate for the 60 s experiment is scaled by simulated time (the cost is
+proportional to it).  Parallel efficiency = rate(n workers) / (n x rate(1)).
 """
 
 import argparse
@@ -21,7 +22,10 @@ from hn_drake.analysis.tuning import (
     dask_mapper,
     process_pool_mapper,
 )
-from hn_drake.run_lateral import DEFAULT_REFERENCE
+from hn_drake.analysis.twin import make_synthetic_twin
+from hn_drake.perturbation import MultisineSpec
+
+SPEC = MultisineSpec(f_min_hz=0.25, f_max_hz=8.0, num_lines=25, period_s=4.0, rms=0.35)
 
 
 def rate(mapper, spec, n_evals, seed=0) -> float:
@@ -40,11 +44,15 @@ def rate(mapper, spec, n_evals, seed=0) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--duration", type=float, default=40.0)
+    ap.add_argument("--duration", type=float, default=12.0)
     ap.add_argument("--evals", type=int, default=8)
     ap.add_argument("--out", type=Path, default=Path("bench/tuning_throughput.json"))
     args = ap.parse_args()
-    spec = TuningSpec(references={"lateral": str(DEFAULT_REFERENCE)}, duration=args.duration)
+    import tempfile
+
+    ref = Path(tempfile.mkdtemp()) / "twin"
+    make_synthetic_twin(duration=args.duration, mode="fast", spec=SPEC).save(ref)
+    spec = TuningSpec(references={"lateral": str(ref)}, duration=args.duration)
     out = {"duration_s": args.duration, "evals": args.evals}
     out["serial_per_h"] = rate(None, spec, args.evals)
     pool = process_pool_mapper(2)

@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--modes", default="fast,reference")
     ap.add_argument("--config", default="muscle")
-    ap.add_argument("--joint-limits", default="on,off",
+    ap.add_argument("--joint-limits", default="on",
                     help="plant joint limits to bench: on, off or on,off")
     ap.add_argument("--out", type=Path, default=Path("bench/results.json"))
     args = ap.parse_args(argv)

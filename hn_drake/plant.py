@@ -82,9 +82,10 @@ class PlantConfig:
     trunk_kp: tuple[float, float] = (1e7, 1e6)
     trunk_kd: tuple[float, float] = (2e4, 2e3)
     q_initial_rad: tuple[float, ...] = field(default_factory=lambda: tuple(Q_INITIAL_RAD))
-    #: Enforce the SDF joint limits in the plant (SAP limit constraints).  They cost
-    #: ~3x the plant step; off, the results are identical while the joints stay
-    #: inside the limits (tests/test_plant.py), and simulate() reports any excursion.
+    #: Enforce the SDF joint limits in the plant (SAP limit constraints).  Off (for
+    #: studies past the physiological range), the results are identical while the
+    #: joints stay inside the limits (tests/test_plant.py); simulate() reports any
+    #: excursion either way.
     joint_limits: bool = True
 
     def validate(self) -> None:

@@ -192,7 +192,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--no-joint-limits", action="store_true",
-                    help="plant does not enforce joint limits (faster; excursions reported)")
+                    help="plant does not enforce joint limits (excursions are reported)")
     args = ap.parse_args(argv)
     configs = [c.strip() for c in args.config.split(",") if c.strip()]
     try:
