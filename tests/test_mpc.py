@@ -103,3 +103,14 @@ def test_solver_failures_are_counted_and_the_run_goes_on():
     tau = res.signals[[f"tau_{j}" for j in NECK_JOINTS]].to_numpy()
     assert np.all(np.isfinite(tau))
     assert len(res.signals) == 101
+
+
+def test_vestibular_conflict_terms_reduce_head_rotation():
+    from hn_drake import ControllerConfig
+
+    base = simulate(Scenario.lateral(duration=2.0, spec=SHORT_SPEC)).signals
+    vest = ControllerConfig(vestibular_weights={"vx": 200.0, "vy": 0.0, "vz": 0.0})
+    res = simulate(Scenario.lateral(config=vest, duration=2.0, spec=SHORT_SPEC))
+    assert res.solver_stats["failures"] == 0
+    # Penalising head roll rate in space (canal conflict) lowers it.
+    assert np.std(res.signals["head_wx"]) < 0.9 * np.std(base["head_wx"])
