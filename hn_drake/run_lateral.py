@@ -154,7 +154,7 @@ def run(configs, duration: float, mode: str, reference: Path, out: Path, html: b
         out / "frf.csv", index=False, float_format="%.7g")
     t_start = period or 0.0
     figures = _figures(out, sims, ref, frfs, ref_frf, (t_start, min(t_start + 10.0, duration)))
-    import pydrake
+    from importlib.metadata import version
 
     summary = {
         "experiment": "lateral T1 multisine",
@@ -169,8 +169,8 @@ def run(configs, duration: float, mode: str, reference: Path, out: Path, html: b
         "rtf": {c: r.rtf for c, r in results.items()},
         "metrics": metrics.to_dict(orient="records"),
         "figures": figures,
-        "versions": {"hn_drake": hn_drake.__version__, "drake": getattr(pydrake, "__version__",
-                     "unknown"), "numpy": np.__version__, "python": platform.python_version()},
+        "versions": {"hn_drake": hn_drake.__version__, "drake": version("drake"),
+                     "numpy": np.__version__, "python": platform.python_version()},
     }
     if meshcat is not None:
         (out / "animation.html").write_text(meshcat.StaticHtml())
