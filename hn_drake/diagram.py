@@ -26,8 +26,8 @@ from pydrake.systems.primitives import (
 
 from hn_drake.estimator import SensoryConflictEstimator
 from hn_drake.integrators import HeadInSpaceIntegrator, HeadOnTrunkIntegrator
-from hn_drake.model import NeckModel, neck_params_from_plant
-from hn_drake.mpc import MpcController, effective_gravity_T1
+from hn_drake.model import NeckModel, effective_gravity_T1, neck_params_from_plant
+from hn_drake.mpc import MpcController
 from hn_drake.plant import HeadNeckPlant, add_head_neck_plant, rpy_intrinsic_xyz
 from hn_drake.scenario import Scenario
 from hn_drake.sensors import Somatosensory, Vestibular

@@ -13,8 +13,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hn_drake.model import NeckModel
-from hn_drake.mpc import effective_gravity_T1
+from hn_drake.model import NeckModel, effective_gravity_T1
 from hn_drake.sensors import SensorConfig, canal_filter, otolith_filter
 
 #: Column names of the conflict output (sensed - predicted).

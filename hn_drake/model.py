@@ -20,7 +20,7 @@ import numba
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from hn_drake.plant import NECK_JOINTS, PlantConfig, add_head_neck_plant
+from hn_drake.plant import NECK_JOINTS, PlantConfig, add_head_neck_plant, rot_intrinsic_xyz
 
 
 @dataclass
@@ -318,6 +318,22 @@ def _rk4_kernel(x0, tau, g, dt, substeps, R_off, p_off, axis, body_joint, mass, 
         for i in range(10):
             x[i] += hs / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
     return x
+
+
+def effective_gravity_T1(trunk_state: np.ndarray | None, disturbance: str,
+                         gravity_W=GRAVITY_W) -> np.ndarray:
+    """Gravity (minus the held T1 acceleration for 'hold') in the T1 frame [m/s^2].
+
+    trunk_state: [q (x y z roll pitch yaw); v (6); a (6)] of the trunk driver, or None
+    (trunk upright and still).
+    """
+    g = np.array(gravity_W, float)
+    if trunk_state is None:
+        return g
+    R_WT1 = rot_intrinsic_xyz(trunk_state[3:6])
+    if disturbance == "hold":
+        g = g - trunk_state[12:15]
+    return R_WT1.T @ g
 
 
 class NeckModel:

@@ -38,8 +38,7 @@ from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hn_drake.collocation import CollocationScheme
-from hn_drake.model import GRAVITY_W, NeckModel
-from hn_drake.plant import rot_intrinsic_xyz
+from hn_drake.model import GRAVITY_W, NeckModel, effective_gravity_T1
 
 WEIGHT_NAMES: tuple[str, ...] = (
     "tx1", "ty1", "tx2", "ty2", "tz2", "wx1", "wy1", "wx2", "wy2", "wz2",
@@ -458,22 +457,6 @@ def _assemble(EX, eX, X, U, sqrt_ww, sqrt_wt):
                 Aq[5 * k + i, z] = EX[k, rr, z]
             q_end[5 * k + i] = X[k, d, i] + eX[k, rr]
     return H, g, Aq, q_end
-
-
-def effective_gravity_T1(trunk_state: np.ndarray | None, disturbance: str,
-                         gravity_W=GRAVITY_W) -> np.ndarray:
-    """Gravity (minus the held T1 acceleration for 'hold') in the T1 frame [m/s^2].
-
-    trunk_state: [q (x y z roll pitch yaw); v (6); a (6)] of the trunk driver, or None
-    (trunk upright and still).
-    """
-    g = np.array(gravity_W, float)
-    if trunk_state is None:
-        return g
-    R_WT1 = rot_intrinsic_xyz(trunk_state[3:6])
-    if disturbance == "hold":
-        g = g - trunk_state[12:15]
-    return R_WT1.T @ g
 
 
 class MpcController(LeafSystem):

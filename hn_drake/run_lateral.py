@@ -93,7 +93,11 @@ def _figures(out: Path, sims: dict, ref: ReferenceData, frfs: dict, ref_frf: dic
             pa.semilogx(r["freq"], r["phase_deg"], "k.-")
         for cfg, d in frfs.items():
             ga.loglog(d[name]["freq"], d[name]["gain"], ".-", label=cfg)
-            pa.semilogx(d[name]["freq"], d[name]["phase_deg"], ".-")
+            phase = d[name]["phase_deg"].to_numpy()
+            if name in ref_frf:  # draw on the reference's 360-degree branch
+                phase = phase + 360.0 * np.round(
+                    (ref_frf[name]["phase_deg"].iloc[0] - phase[0]) / 360.0)
+            pa.semilogx(d[name]["freq"], phase, ".-")
         ga.set_title(f"T1 vy -> head {name}")
         ga.set_ylabel(f"gain {unit}")
         pa.set_ylabel("phase [deg]")

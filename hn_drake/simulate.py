@@ -12,7 +12,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from hn_drake.diagram import AddHeadNeck, head_kinematics, set_initial_plant_state
+from hn_drake.diagram import (
+    HEAD_STATE_NAMES,
+    AddHeadNeck,
+    head_kinematics,
+    set_initial_plant_state,
+)
 from hn_drake.estimator import CONFLICT_NAMES
 from hn_drake.plant import NECK_JOINTS, TRUNK_COORDS
 from hn_drake.scenario import Scenario
@@ -121,9 +126,8 @@ def _signals(scenario: Scenario, hns, logs) -> pd.DataFrame:
             v_c = X[:, nq + hn.trunk_v_index[k]]
         a_c = trunk_log[:, 12 + i]
         if c in ("y", "roll") or c in moved:
-            suffix = c if c in ("x", "y", "z") else c
             if c in ("x", "y", "z"):
-                cols[f"t1_{suffix}"], cols[f"t1_v{c}"], cols[f"t1_a{c}"] = q_c, v_c, a_c
+                cols[f"t1_{c}"], cols[f"t1_v{c}"], cols[f"t1_a{c}"] = q_c, v_c, a_c
             else:
                 cols[f"t1_{c}"] = q_c
     cols["t1_wx"] = w_T1[:, 0]
@@ -131,18 +135,11 @@ def _signals(scenario: Scenario, hns, logs) -> pd.DataFrame:
         cols["t1_wy"] = w_T1[:, 1]
     if "yaw" in moved:
         cols["t1_wz"] = w_T1[:, 2]
-    names = ("head_x", "head_y", "head_z", "head_roll", "head_pitch", "head_yaw",
-             "head_vx", "head_vy", "head_vz", "head_wx", "head_wy", "head_wz")
-    for i, n in enumerate(names):
-        cols[n] = head[:, i]
+    cols.update({n: head[:, i] for i, n in enumerate(HEAD_STATE_NAMES)})
     tau = logs["tau"].data().T
-    for i, j in enumerate(NECK_JOINTS):
-        cols[f"q_{j}"] = X[:, hn.neck_q_index[i]]
-    for i, j in enumerate(NECK_JOINTS):
-        cols[f"v_{j}"] = X[:, nq + hn.neck_v_index[i]]
-    for i, j in enumerate(NECK_JOINTS):
-        cols[f"tau_{j}"] = tau[:, i]
+    cols.update({f"q_{j}": X[:, hn.neck_q_index[i]] for i, j in enumerate(NECK_JOINTS)})
+    cols.update({f"v_{j}": X[:, nq + hn.neck_v_index[i]] for i, j in enumerate(NECK_JOINTS)})
+    cols.update({f"tau_{j}": tau[:, i] for i, j in enumerate(NECK_JOINTS)})
     conf = logs["conflict"].data().T
-    for i, n in enumerate(CONFLICT_NAMES):
-        cols[n] = conf[:, i]
+    cols.update({n: conf[:, i] for i, n in enumerate(CONFLICT_NAMES)})
     return pd.DataFrame(cols)

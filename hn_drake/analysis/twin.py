@@ -20,13 +20,13 @@ import numpy as np
 import hn_drake
 from hn_drake.analysis.frf import paper_frfs
 from hn_drake.analysis.reference import ReferenceData
+from hn_drake.diagram import HEAD_STATE_NAMES
 from hn_drake.mpc import PAPER_WEIGHTS
 from hn_drake.perturbation import DEFAULT_LATERAL
 from hn_drake.scenario import Scenario
 from hn_drake.simulate import simulate
 
-HEAD_COLUMNS = ("head_x", "head_y", "head_z", "head_vx", "head_vy", "head_vz", "head_roll",
-                "head_pitch", "head_yaw", "head_wx", "head_wy", "head_wz")
+HEAD_COLUMNS = HEAD_STATE_NAMES
 
 
 def make_synthetic_twin(duration: float = 60.0, seed: int = 0, noise_fraction: float = 0.05,
