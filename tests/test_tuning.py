@@ -162,3 +162,19 @@ def test_mpc_optimum_is_blind_to_the_weights_scale():
     b = simulate(Scenario.lateral(duration=1.0, spec=spec,
                                   weights={k: 7 * v for k, v in PAPER_WEIGHTS.items()})).signals
     assert np.max(np.abs(a["head_roll"] - b["head_roll"])) < 1e-6 * np.ptp(a["head_roll"]) + 1e-9
+
+
+def test_reduced_twin_experiment_recovers_a_known_weight(tmp_path):
+    # Noise-free twin with the paper's W; one free weight (wx1, the most influential on
+    # head roll), the others fixed at their generating values; bounds a factor 2 around.
+    ref = tmp_path / "twin"
+    short = MultisineSpec(f_min_hz=2.0, f_max_hz=8.0, num_lines=7, period_s=0.5, rms=0.35)
+    make_synthetic_twin(duration=1.5, mode="fast", spec=short, noise_fraction=0.0).save(ref)
+    fixed = {k: v for k, v in PAPER_WEIGHTS.items() if k != "wx1"}
+    spec = TuningSpec(references={"lateral": str(ref)}, duration=1.5, fixed=fixed,
+                      bounds={"wx1": (35.0, 140.0)})
+    algo = TuningRun(spec, tmp_path / "run", pop_size=8, n_gen=6, seed=2).run()
+    from hn_drake.analysis.tuning import write_results
+
+    best = write_results(algo, spec, tmp_path / "run")
+    assert best["weights"]["wx1"] == pytest.approx(PAPER_WEIGHTS["wx1"], rel=0.10)
