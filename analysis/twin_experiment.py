@@ -23,7 +23,7 @@ import pandas as pd
 from hn_drake.analysis.tuning import TuningRun, TuningSpec, process_pool_mapper, write_results
 from hn_drake.analysis.twin import make_synthetic_twin
 from hn_drake.importance import feature_importance
-from hn_drake.mpc import PAPER_WEIGHTS, WEIGHT_NAMES
+from hn_drake.mpc import PAPER_WEIGHTS
 from hn_drake.perturbation import MultisineSpec
 
 SPEC = MultisineSpec(f_min_hz=0.25, f_max_hz=8.0, num_lines=25, period_s=4.0, rms=0.35)
@@ -60,12 +60,14 @@ def main(argv=None) -> int:
     norm = archive[objs] / archive[objs].median()
     i_fit = int(norm.sum(axis=1).idxmin())
     rows = []
-    for k in WEIGHT_NAMES:
+    for k in spec.free_names:  # the fixed scale weight is not a result
+        fit = float(archive.loc[i_fit, k])
         rows.append({"weight": k, "generating": PAPER_WEIGHTS[k],
                      "compromise": best["weights"][k],
                      "ratio": best["weights"][k] / PAPER_WEIGHTS[k],
-                     "best_fit_member": float(archive.loc[i_fit, k]),
-                     "identified_10pct": abs(best["weights"][k] / PAPER_WEIGHTS[k] - 1) <= 0.1})
+                     "best_fit_member": fit,
+                     "identified_10pct": abs(best["weights"][k] / PAPER_WEIGHTS[k] - 1) <= 0.1,
+                     "best_fit_within_10pct": abs(fit / PAPER_WEIGHTS[k] - 1) <= 0.1})
     table = pd.DataFrame(rows)
     table.to_csv(args.out / "recovery.csv", index=False)
     imp = feature_importance(archive)
@@ -73,7 +75,9 @@ def main(argv=None) -> int:
     summary = {"evaluations": len(archive), "wall_s": time.time() - t0,
                "evaluations_per_hour": len(archive) / (time.time() - t0) * 3600,
                "compromise_objectives": best["objectives"],
-               "identified": table.loc[table.identified_10pct, "weight"].tolist()}
+               "identified": table.loc[table.identified_10pct, "weight"].tolist(),
+               "best_fit_within_10pct": table.loc[table.best_fit_within_10pct,
+                                                  "weight"].tolist()}
     (args.out / "twin_summary.json").write_text(json.dumps(summary, indent=2))
     with pd.option_context("display.width", 160, "display.precision", 3):
         print(table.to_string(index=False))
