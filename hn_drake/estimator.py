@@ -14,14 +14,13 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hn_drake.model import NeckModel, effective_gravity_T1
-from hn_drake.sensors import SensorConfig, canal_filter, otolith_filter
+from hn_drake.plant import NECK_JOINTS
+from hn_drake.sensors import SensorConfig, VestibularFilters
 
 #: Column names of the conflict output (sensed - predicted).
 CONFLICT_NAMES: tuple[str, ...] = tuple(
-    [f"conflict_q_{j}" for j in ("lower_roll", "lower_pitch", "upper_roll", "upper_pitch",
-                                 "upper_yaw")]
-    + [f"conflict_v_{j}" for j in ("lower_roll", "lower_pitch", "upper_roll", "upper_pitch",
-                                   "upper_yaw")]
+    [f"conflict_q_{j}" for j in NECK_JOINTS]
+    + [f"conflict_v_{j}" for j in NECK_JOINTS]
     + [f"conflict_canal_{a}" for a in "xyz"]
     + [f"conflict_otolith_{a}" for a in "xyz"]
 )
@@ -47,13 +46,12 @@ class SensoryConflictEstimator(LeafSystem):
         self._model = model
         self._dt = config.tick_s
         self._gain = float(soma_gain)
-        self._canal = canal_filter(config)
-        self._oto = otolith_filter(config)
+        self._filters = VestibularFilters(config)
         x_initial = np.asarray(x_initial, float)
         g0 = model.params.gravity_W if g0_T1 is None else np.asarray(g0_T1, float)
-        _, f0 = self._predicted_inertial(x_initial, np.zeros(5), g0)
+        f0 = self._predicted_inertial(x_initial, np.zeros(5), g0)[3:]
         self.initial_specific_force_H = f0
-        z0 = np.concatenate([np.zeros(self._canal.size), self._oto.steady_state(f0)])
+        z0 = self._filters.initial_state(f0)
         self._sensed_port = self.DeclareVectorInputPort("sensed_state", 10)
         self._vest_port = self.DeclareVectorInputPort("vestibular", 6)
         self._tau_port = self.DeclareVectorInputPort("efference_tau", 5)
@@ -64,12 +62,12 @@ class SensoryConflictEstimator(LeafSystem):
         self._est_port = self.DeclareStateOutputPort("estimated_state", self._est_index)
         self._conf_port = self.DeclareStateOutputPort("conflict", self._conf_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._DoUpdate)
-        self._first_time = 0.0
 
-    def _predicted_inertial(self, x, tau, g_T1):
+    def _predicted_inertial(self, x, tau, g_T1) -> np.ndarray:
+        """Predicted [w_WH_H (3); f_H (3)] of the internal model at state x."""
         res = self._model.evaluate(x[None, :5], x[None, 5:], tau[None], g_T1)
         R = res["R_head"][0]
-        return R.T @ res["w_head"][0], R.T @ (res["a_head"][0] - g_T1)
+        return np.concatenate([R.T @ res["w_head"][0], R.T @ (res["a_head"][0] - g_T1)])
 
     def get_estimated_state_output_port(self):
         return self._est_port
@@ -85,18 +83,15 @@ class SensoryConflictEstimator(LeafSystem):
         tau = self._tau_port.Eval(context)
         trunk = self._trunk_port.Eval(context) if self._trunk_port.HasValue(context) else None
         g = effective_gravity_T1(trunk, "none", self._model.params.gravity_W)
-        first_tick = context.get_time() <= self._first_time + 1e-12
+        first_tick = context.get_time() <= 1e-12
         # First tick: the internal model starts from what the senses report.
         x_pred = (np.array(sensed) if first_tick
                   else self._model.rk4(x_prev, tau, self._dt, substeps=2, g_T1=g))
-        w_H, f_H = self._predicted_inertial(x_pred, tau, g)
-        nc = self._canal.size
-        y_pred = np.concatenate([self._canal.output(z[:nc], w_H), self._oto.output(z[nc:], f_H)])
-        if first_tick:
-            y_pred = np.array(vest)
+        u_pred = self._predicted_inertial(x_pred, tau, g)
+        y_pred = np.array(vest) if first_tick else self._filters.output(z, u_pred)
         conflict = np.concatenate([sensed - x_pred, vest - y_pred])
         estimate = x_pred + self._gain * (sensed - x_pred)
         discrete_state.get_mutable_vector(self._est_index).SetFromVector(estimate)
         discrete_state.get_mutable_vector(self._conf_index).SetFromVector(conflict)
-        discrete_state.get_mutable_vector(self._z_index).SetFromVector(np.concatenate(
-            [self._canal.update(z[:nc], w_H), self._oto.update(z[nc:], f_H)]))
+        discrete_state.get_mutable_vector(self._z_index).SetFromVector(
+            self._filters.update(z, u_pred))

@@ -20,8 +20,6 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 from scipy.signal import cont2discrete, tf2ss
 
-from hn_drake.model import GRAVITY_W
-
 CANAL_TIME_CONSTANT_S = 5.7
 OTOLITH_TAU_N_S = 1.0
 
@@ -88,6 +86,30 @@ def canal_filter(config: SensorConfig) -> DiscreteFilterBank:
 def otolith_filter(config: SensorConfig) -> DiscreteFilterBank:
     den = np.polymul([0.5, 1.0], [0.016, 1.0])
     return DiscreteFilterBank([config.otolith_tau_n_s, 1.0], den, config.tick_s)
+
+
+class VestibularFilters:
+    """Canal and otolith filter banks on one stacked state (the sensor and the
+    estimator's copy of it).  Input u = [w_WH_H (3); f_H (3)], output likewise."""
+
+    def __init__(self, config: SensorConfig):
+        self.canal = canal_filter(config)
+        self.otolith = otolith_filter(config)
+        self._nc = self.canal.size
+
+    def initial_state(self, f_H: np.ndarray) -> np.ndarray:
+        """Head at rest with specific force f_H: canals at zero, otoliths settled."""
+        return np.concatenate([np.zeros(self._nc), self.otolith.steady_state(f_H)])
+
+    def output(self, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+        nc = self._nc
+        return np.concatenate([self.canal.output(z[:nc], u[:3]),
+                               self.otolith.output(z[nc:], u[3:])])
+
+    def update(self, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+        nc = self._nc
+        return np.concatenate([self.canal.update(z[:nc], u[:3]),
+                               self.otolith.update(z[nc:], u[3:])])
 
 
 class Somatosensory(LeafSystem):
@@ -166,10 +188,9 @@ class Vestibular(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         self._state_port = self.DeclareVectorInputPort(
             "plant_state", plant.num_multibody_states())
-        self._canal = canal_filter(config)
-        self._oto = otolith_filter(config)
-        z0 = np.concatenate([np.zeros(self._canal.size), self._oto.steady_state(f_initial_H)])
-        self._z_index = self.DeclareDiscreteState(BasicVector(z0))
+        self._filters = VestibularFilters(config)
+        self._z_index = self.DeclareDiscreteState(
+            BasicVector(self._filters.initial_state(f_initial_H)))
         self.DeclarePeriodicDiscreteUpdateEvent(config.tick_s, 0.0, self._DoUpdate)
         self._out_port = self.DeclareVectorOutputPort("vestibular", 6, self._CalcOutput)
         self._raw_port = self.DeclareVectorOutputPort("head_inertial", 6, self._CalcRaw)
@@ -206,16 +227,13 @@ class Vestibular(LeafSystem):
     def _CalcOutput(self, context, output):
         u = self._raw_port.Eval(context)  # cached: computed once per tick
         z = context.get_discrete_state(self._z_index).get_value()
-        nc = self._canal.size
-        y = np.concatenate([self._canal.output(z[:nc], u[:3]), self._oto.output(z[nc:], u[3:])])
-        output.SetFromVector(y + self._noise(context))
+        output.SetFromVector(self._filters.output(z, u) + self._noise(context))
 
     def _DoUpdate(self, context, discrete_state):
         u = self._raw_port.Eval(context)
         z = context.get_discrete_state(self._z_index).get_value()
-        nc = self._canal.size
-        discrete_state.get_mutable_vector(self._z_index).SetFromVector(np.concatenate(
-            [self._canal.update(z[:nc], u[:3]), self._oto.update(z[nc:], u[3:])]))
+        discrete_state.get_mutable_vector(self._z_index).SetFromVector(
+            self._filters.update(z, u))
 
 
 def _inertial_from_vdot(plant, plant_context, head_body, vdot):
@@ -231,4 +249,5 @@ def _inertial_from_vdot(plant, plant_context, head_body, vdot):
     a_bias = plant.CalcBiasTranslationalAcceleration(
         plant_context, JacobianWrtVariable.kV, frame, p_HoHcm_H, world, world)[:, 0]
     a_cm = J @ vdot + a_bias
-    return R.T @ V.rotational(), R.T @ (a_cm - GRAVITY_W)
+    g_W = plant.gravity_field().gravity_vector()
+    return R.T @ V.rotational(), R.T @ (a_cm - g_W)
