@@ -266,6 +266,7 @@ class SampledTrunkMotion(TrunkMotion):
     @spec.setter
     def spec(self, value) -> None:
         self._spec = value
+        self._samples = None  # the spec given makes the motion again: no need to keep them
 
     @property
     def duration(self) -> float:

@@ -168,6 +168,10 @@ def simulate(scenario: Scenario, progress: Callable[[float, float], None] | None
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     sim.Initialize()
+    # Each log is drained into an exactly sized buffer after every chunk: a Drake log
+    # doubles its capacity as it grows (up to twice the data, three times while copying).
+    n_expected = int(np.floor(scenario.duration / LOG_PERIOD_S + 1e-9)) + 1
+    drains = {k: LogDrain(v.FindMutableLog(context), n_expected) for k, v in logs.items()}
     wall = 0.0
     t = 0.0
     while t < scenario.duration - 1e-12:
@@ -175,6 +179,8 @@ def simulate(scenario: Scenario, progress: Callable[[float, float], None] | None
         t0 = time.perf_counter()
         sim.AdvanceTo(t)
         wall += time.perf_counter() - t0
+        for d in drains.values():
+            d.drain()
         if progress is not None:
             progress(t, wall / t)
     if meshcat is not None:
@@ -182,8 +188,9 @@ def simulate(scenario: Scenario, progress: Callable[[float, float], None] | None
         if scenario.plant.moving_world:
             _record_t1_motion(meshcat, scenario)
         meshcat.PublishRecording()
-    # each log is cleared as soon as it is copied into the signals (a long run's peak)
-    signals = _signals(scenario, hns, {k: v.FindMutableLog(context) for k, v in logs.items()})
+    times, data = drains["state"].times, {k: d.data for k, d in drains.items()}
+    del drains  # _signals frees each log's buffer once it has used it
+    signals = _signals(scenario, hns, times, data)
     stats = hns.statistics(context)
     warnings = []
     q = signals[[f"q_{j}" for j in NECK_JOINTS]].to_numpy()
@@ -197,29 +204,62 @@ def simulate(scenario: Scenario, progress: Callable[[float, float], None] | None
                             wall_s=wall, solver_stats=stats, warnings=warnings)
 
 
-def _signals(scenario: Scenario, hns, logs) -> pd.DataFrame:
-    """The signals' table, filled column by column into one preallocated block (one copy
-    of the data beside the logs: a long run's memory peak)."""
+class LogDrain:
+    """A Drake ``VectorLog`` copied into numpy buffers and cleared by ``drain()`` (call it
+    as often as the log should stay small): ``times`` (n,) [s] and ``data`` (n, dims),
+    the samples drained so far in order.  ``capacity``: the expected number of samples
+    (the buffers grow by half if more come)."""
+
+    def __init__(self, log, capacity: int):
+        self._log = log
+        self._n = 0
+        self._times = np.empty(capacity)
+        self._data = np.empty((capacity, log.get_input_size()))
+
+    def drain(self) -> None:
+        k = self._log.num_samples()
+        if k == 0:
+            return
+        if self._n + k > self._times.size:
+            grow = max(self._n + k, self._times.size * 3 // 2)
+            self._times = np.resize(self._times, grow)
+            self._data = np.resize(self._data, (grow, self._data.shape[1]))
+        self._times[self._n:self._n + k] = self._log.sample_times()
+        self._data[self._n:self._n + k] = self._log.data().T
+        self._n += k
+        self._log.Clear()
+
+    @property
+    def times(self) -> np.ndarray:
+        return self._times[:self._n]
+
+    @property
+    def data(self) -> np.ndarray:
+        return self._data[:self._n]
+
+
+#: Rows of the signals' table computed at once from the logs (the head's kinematics
+#: need ~60 temporary doubles a row: ~10 MB a chunk, whatever the duration).
+SIGNALS_CHUNK_ROWS = 20_000
+
+
+def _signals(scenario: Scenario, hns, t: np.ndarray, logs: dict[str, np.ndarray]) -> pd.DataFrame:
+    """The signals' table at the log times ``t`` (n,) from the logs' data (n, dims) by
+    name (``build``'s loggers), filled into one preallocated block: each log is taken
+    out of ``logs`` (freed once used) and the head's kinematics are computed
+    SIGNALS_CHUNK_ROWS rows at a time, so a long run's peak is the block and the logs."""
     plant = hns.plant
     hn = hns.hn
-
-    def take(name):  # a log's data (n, dims), the log then cleared
-        data = logs[name].data().T
-        logs[name].Clear()
-        return data
-
-    t = logs["state"].sample_times()
-    X = take("state")
     nq = plant.num_positions()
-    t1_state = take("trunk")  # T1 in W is the prescribed trajectory
     names = [*SIGNAL_UNITS, *hns.conflict_names]
     block = np.empty((len(t), len(names)))
     col = {n: i for i, n in enumerate(names)}
 
-    def put(name, values):
-        block[:, col[name]] = values
+    def put(name, values, rows=slice(None)):
+        block[rows, col[name]] = values
 
     put("t", t)
+    X, t1_state, vdot = logs.pop("state"), logs.pop("trunk"), logs.pop("vdot")
     # T1: every coordinate and rate, whatever moves (SIGNAL_UNITS lists them)
     for i, c in enumerate(TRUNK_COORDS[:3]):
         put(f"t1_{c}", t1_state[:, i])
@@ -227,32 +267,31 @@ def _signals(scenario: Scenario, hns, logs) -> pd.DataFrame:
         put(f"t1_a{c}", t1_state[:, 12 + i])
     for i, c in enumerate(TRUNK_COORDS[3:]):
         put(f"t1_{c}", t1_state[:, 3 + i])
-    w = t1_kinematics(t1_state).w_WT_W
-    for i, a in enumerate("xyz"):
-        put(f"t1_w{a}", w[:, i])
-    del w
-    q, v = hn.neck_q_v(X)
-    qdd = take("vdot")[:, hn.neck_v_index]
-    head_W = head_in_world(hns.model, q, v, t1_state, qdd)
-    del q, v, qdd
-    head = head_state_vector(head_W)
-    for i, n in enumerate(HEAD_STATE_NAMES):
-        put(n, head[:, i])
-    del head
-    inertial = inertial_signals(head_W, plant.gravity_field().gravity_vector())
-    del head_W
-    for i, n in enumerate(HEAD_INERTIAL_NAMES):
-        put(n, inertial[:, i])
-    del inertial
+    g_W = plant.gravity_field().gravity_vector()
+    for start in range(0, len(t), SIGNALS_CHUNK_ROWS):
+        rows = slice(start, start + SIGNALS_CHUNK_ROWS)
+        trunk = t1_state[rows]
+        w = t1_kinematics(trunk).w_WT_W
+        for i, a in enumerate("xyz"):
+            put(f"t1_w{a}", w[:, i], rows)
+        q, v = hn.neck_q_v(X[rows])
+        head_W = head_in_world(hns.model, q, v, trunk, vdot[rows][:, hn.neck_v_index])
+        head = head_state_vector(head_W)
+        for i, n in enumerate(HEAD_STATE_NAMES):
+            put(n, head[:, i], rows)
+        inertial = inertial_signals(head_W, g_W)
+        for i, n in enumerate(HEAD_INERTIAL_NAMES):
+            put(n, inertial[:, i], rows)
+    del t1_state, vdot
     for i, j in enumerate(NECK_JOINTS):
         put(f"q_{j}", X[:, hn.neck_q_index[i]])
         put(f"v_{j}", X[:, nq + hn.neck_v_index[i]])
     del X
-    tau = take("tau")
+    tau = logs.pop("tau")
     for i, j in enumerate(NECK_JOINTS):
         put(f"tau_{j}", tau[:, i])
     del tau
-    conf = take("conflict")
+    conf = logs.pop("conflict")
     for i, n in enumerate(hns.conflict_names):
         put(n, conf[:, i])
     del conf

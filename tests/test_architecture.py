@@ -3,6 +3,7 @@ sensory channels as plug-ins, one signals schema, kernels that numba's cache tra
 
 import ast
 import dataclasses
+import importlib
 from pathlib import Path
 
 import numpy as np
@@ -170,6 +171,38 @@ def test_signals_follow_one_schema_whatever_moves():
         assert len(conflicts) == 16
     assert SIGNAL_UNITS["t1_pitch"] == "rad" and SIGNAL_UNITS["tau_upper_yaw"] == "N m"
 
+
+def test_drained_logs_and_chunked_signals_equal_one_whole_log(monkeypatch):
+    # simulate() drains each log into its own buffer after every chunk and computes the
+    # head's kinematics in row chunks (a long drive's memory): the table must equal the
+    # one from the logs kept whole, computed at once, bit for bit.  Uneven chunks (0.37 s,
+    # 7 rows), and a buffer that has to grow, so that a lost, repeated or shifted sample
+    # at a chunk's edge shows.
+    sim_mod = importlib.import_module("hn_drake.simulate")  # hn_drake.simulate: the function
+
+    sc = Scenario.lateral(config="muscle", duration=1.5, spec=SHORT)
+    diagram, hns, logs = build(sc)
+    ctx = diagram.CreateDefaultContext()
+    set_initial_plant_state(hns.hn, sc, hns.plant.GetMyMutableContextFromRoot(ctx))
+    Simulator(diagram, ctx).AdvanceTo(sc.duration)
+    whole = {k: v.FindLog(ctx) for k, v in logs.items()}
+    t = whole["state"].sample_times()
+    at_once = sim_mod._signals(sc, hns, t, {k: log.data().T for k, log in whole.items()})
+
+    monkeypatch.setattr(sim_mod, "SIGNALS_CHUNK_ROWS", 7)
+    chunked = simulate(sc, chunk_s=0.37).signals
+    assert len(t) == 151
+    pd.testing.assert_frame_equal(chunked, at_once, check_exact=True)
+
+    tau = whole["tau"].data().T.copy()
+    log = logs["tau"].FindMutableLog(ctx)
+    drain = sim_mod.LogDrain(log, capacity=3)  # has to grow: 151 samples come at once
+    drain.drain()
+    np.testing.assert_array_equal(drain.data, tau)
+    np.testing.assert_array_equal(drain.times, t)
+    assert log.num_samples() == 0  # drained: the log itself is emptied
+    drain.drain()  # nothing new: nothing added
+    assert drain.data.shape == tau.shape
 
 def test_each_family_reports_its_own_statistics():
     assert simulate(Scenario.posture(config="passive", duration=0.1)).solver_stats == {}

@@ -108,3 +108,31 @@ def test_drives_of_different_severity_separate():
     b = comfort_report(sharp, simulate(sharp).signals).metrics
     assert b["iso2631"]["head"]["y"]["rms"] > 2 * a["iso2631"]["head"]["y"]["rms"]
     assert b["head_in_space_deg"]["roll"]["peak"] > a["head_in_space_deg"]["roll"]["peak"]
+
+
+def test_figure_lines_keep_every_extreme_of_a_long_drive():
+    # A 1 h drive has 360 000 samples a line; the figures plot min-max decimated lines.
+    # What a reader looks for must survive: every stretch's extremes (a one-sample spike
+    # too), time order; short drives are plotted unchanged.
+    from hn_drake.analysis.comfort import PLOT_MAX_POINTS, line_points
+
+    rng = np.random.default_rng(1)
+    n = 360_001
+    t = np.arange(n) * 0.01
+    y = np.sin(0.05 * t) + 0.1 * rng.standard_normal(n)
+    y[123_457] = 9.0  # a one-sample spike
+    y[300_001] = -7.0
+    tp, yp = line_points(t, y)
+    assert len(tp) <= PLOT_MAX_POINTS
+    assert np.all(np.diff(tp) > 0)
+    assert yp.max() == 9.0 and tp[yp.argmax()] == t[123_457]
+    assert yp.min() == -7.0 and tp[yp.argmin()] == t[300_001]
+    # every plotted point is a sample, and each stretch's max and min are plotted
+    k = -(-n // (PLOT_MAX_POINTS // 2))
+    np.testing.assert_array_equal(yp, y[np.round(tp / 0.01).astype(int)])
+    for a in range(0, n, 37 * k):
+        seg = slice(a, min(a + k, n))
+        assert y[seg].max() in yp and y[seg].min() in yp
+    short_t, short_y = line_points(t[:4000], y[:4000])
+    np.testing.assert_array_equal(short_t, t[:4000])
+    np.testing.assert_array_equal(short_y, y[:4000])

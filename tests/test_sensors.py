@@ -154,7 +154,8 @@ def test_vestibular_sensor_sees_what_the_signals_report():
     set_initial_plant_state(hns.hn, sc, hns.plant.GetMyMutableContextFromRoot(ctx))
     Simulator(diagram, ctx).AdvanceTo(sc.duration)
     found = {k: v.FindLog(ctx) for k, v in logs.items()}
-    signals = _signals(sc, hns, found)
+    signals = _signals(sc, hns, found["state"].sample_times(),
+                       {k: log.data().T for k, log in found.items()})
     sensed = found["head_inertial"].data().T
     np.testing.assert_allclose(sensed, signals[list(HEAD_INERTIAL_NAMES)].to_numpy(),
                                rtol=0, atol=1e-10)

@@ -122,20 +122,26 @@ def comfort_report(scenario, signals: pd.DataFrame) -> ComfortReport:
         raise ValueError("comfort_report needs a vehicle scenario (Scenario.vehicle)")
     t = signals["t"].to_numpy()
     fs = 1.0 / float(np.median(np.diff(t)))
-    trunk = scenario.trunk_motion.sample(t)  # T1 = the seat's orientation, by assumption
-    R_WT = rot_intrinsic_xyz(trunk[:, 3:6])
+    # Each intermediate is dropped once used (a 1 h drive: 2.9 MB a column).  T1 = the
+    # seat's orientation, by assumption; the signals hold T1's trajectory (its samples).
+    R_WT = rot_intrinsic_xyz(signals[["t1_roll", "t1_pitch", "t1_yaw"]].to_numpy())
+    p_rel_W = (signals[["head_x", "head_y", "head_z"]].to_numpy()
+               - signals[["t1_x", "t1_y", "t1_z"]].to_numpy())
+    y_rel_T = np.einsum("nji,nj->ni", R_WT, p_rel_W)[:, 1]
+    del p_rel_W
     seat, head = seat_motion(scenario, signals), head_motion(signals, R_WT)
-    w_seat = _weighted(seat["acc"], seat["alpha"], fs)
-    w_head = _weighted(head["acc"], head["alpha"], fs)
     # The seat's vestibular inputs, as if the head were fixed to the seat: specific force
     # and rates in seat axes.
     f_seat = seat["acc"] - np.einsum("nji,j->ni", R_WT, G_W)
-    msi_head = motion_sickness_incidence(head["f_H"], head["w_H"], fs)
+    del R_WT
+    w_seat = _weighted(seat["acc"], seat.pop("alpha"), fs)
+    w_head = _weighted(head.pop("acc"), head.pop("alpha"), fs)
+    msi_head = motion_sickness_incidence(head.pop("f_H"), head.pop("w_H"), fs)
     msi_seat = motion_sickness_incidence(f_seat, seat["w"], fs)
+    del f_seat, head
     rpy = signals[["head_roll", "head_pitch", "head_yaw"]].to_numpy()
     d_rpy = np.degrees(rpy - rpy[0])
-    p_rel_W = signals[["head_x", "head_y", "head_z"]].to_numpy() - trunk[:, :3]
-    p_rel_T = np.einsum("nji,nj->ni", R_WT, p_rel_W)
+    del rpy
     conflicts = [c for c in signals.columns if c.startswith("conflict_")]
     metrics = {
         "drive": {"description": scenario.drive.description, "duration_s": float(t[-1]),
@@ -146,7 +152,7 @@ def comfort_report(scenario, signals: pd.DataFrame) -> ComfortReport:
         "head_in_space_deg": {n: _summary(d_rpy[:, i])
                               for i, n in enumerate(("roll", "pitch", "yaw"))},
         "head_lateral_displacement_relative_to_seat_mm": _summary(
-            1000 * (p_rel_T[:, 1] - p_rel_T[0, 1])),
+            1000 * (y_rel_T - y_rel_T[0])),
         "sensory_conflict": {c.removeprefix("conflict_"): _summary(signals[c].to_numpy())
                              for c in conflicts},
         "msi_percent": {"head_final": float(msi_head[-1]), "head_peak": float(msi_head.max()),
@@ -171,6 +177,30 @@ def comfort_report(scenario, signals: pd.DataFrame) -> ComfortReport:
     return ComfortReport(timeseries=pd.DataFrame(ts, copy=False), metrics=metrics)
 
 
+#: Points a figure's line keeps at most: each of PLOT_MAX_POINTS / 2 stretches of the
+#: samples gives its minimum and its maximum, in time order.  A figure 1100 px across
+#: then looks as with every sample (each peak kept), and a 1 h drive's 360 000 samples a
+#: line cost matplotlib no memory to speak of.
+PLOT_MAX_POINTS = 4000
+
+
+def line_points(t, y, max_points: int = PLOT_MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) as plotted: unchanged up to ``max_points`` samples, else the minimum and
+    the maximum of each stretch of ceil(2 n / max_points) samples, in time order
+    (min-max decimation: every extreme stays where it was)."""
+    t, y = np.asarray(t), np.asarray(y)
+    n = len(t)
+    if n <= max_points:
+        return t, y
+    bins = max_points // 2
+    k = -(-n // bins)  # samples a stretch (the last one padded with its last sample)
+    Y = np.pad(y, (0, bins * k - n), mode="edge").reshape(bins, k)
+    base = np.arange(bins)[:, None] * k
+    pair = np.sort(np.stack([Y.argmin(axis=1), Y.argmax(axis=1)], axis=1), axis=1) + base
+    idx = np.unique(np.minimum(pair.ravel(), n - 1))  # in time order, each once
+    return t[idx], y[idx]
+
+
 def plot_comfort(report: ComfortReport, folder) -> list[str]:
     """Figures a vehicle engineer reads at a glance (PNG files in ``folder``): the
     drive, head roll / lateral response against the lateral acceleration, weighted RMS
@@ -185,10 +215,10 @@ def plot_comfort(report: ComfortReport, folder) -> list[str]:
 
     fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
     for ax in "xyz":
-        axes[0].plot(t, ts[f"seat_a{ax}"], label=f"a{ax}")
+        axes[0].plot(*line_points(t, ts[f"seat_a{ax}"]), label=f"a{ax}")
     axes[0].set_ylabel("seat acceleration [m/s^2]")
     for ax in "xyz":
-        axes[1].plot(t, np.degrees(ts[f"seat_w{ax}"]), label=f"w{ax}")
+        axes[1].plot(*line_points(t, np.degrees(ts[f"seat_w{ax}"])), label=f"w{ax}")
     axes[1].set_ylabel("seat angular velocity [deg/s]")
     axes[1].set_xlabel("time [s]")
     for a in axes:
@@ -201,15 +231,17 @@ def plot_comfort(report: ComfortReport, folder) -> list[str]:
     files.append("drive.png")
 
     fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
-    axes[0].plot(t, ts["seat_ay"], color="k")
+    axes[0].plot(*line_points(t, ts["seat_ay"]), color="k")
     axes[0].set_ylabel("seat lateral acc. [m/s^2]")
-    axes[1].plot(t, np.degrees(ts["head_roll"] - ts["head_roll"].iloc[0]), label="head roll")
+    axes[1].plot(*line_points(t, np.degrees(ts["head_roll"] - ts["head_roll"].iloc[0])),
+                 label="head roll")
     if "t1_roll" in ts:
-        axes[1].plot(t, np.degrees(ts["t1_roll"]), "--", label="T1 (seat) roll")
+        axes[1].plot(*line_points(t, np.degrees(ts["t1_roll"])), "--",
+                     label="T1 (seat) roll")
     axes[1].set_ylabel("roll in space [deg]")
     axes[1].legend(fontsize=8)
     rel = 1000 * (ts["head_y"] - ts["t1_y"]) if "t1_y" in ts else 1000 * ts["head_y"]
-    axes[2].plot(t, rel - rel.iloc[0])
+    axes[2].plot(*line_points(t, rel - rel.iloc[0]))
     axes[2].set_ylabel("head y - T1 y [mm]")
     axes[2].set_xlabel("time [s]")
     for a in axes:
@@ -240,8 +272,9 @@ def plot_comfort(report: ComfortReport, folder) -> list[str]:
     files.append("weighted_rms.png")
 
     fig, ax = plt.subplots(figsize=(10, 3.5))
-    ax.plot(t / 60, ts["msi_head_percent"], label="head (model)")
-    ax.plot(t / 60, ts["msi_seat_percent"], "--", label="seat (head fixed to the seat)")
+    ax.plot(*line_points(t / 60, ts["msi_head_percent"]), label="head (model)")
+    ax.plot(*line_points(t / 60, ts["msi_seat_percent"]), "--",
+            label="seat (head fixed to the seat)")
     ax.set_xlabel("time [min]")
     ax.set_ylabel("MSI [%]")
     ax.set_title("motion-sickness incidence (subjective-vertical conflict model)")
