@@ -5,7 +5,8 @@ metrics, in one command.
         [--param name=value,...] [--config NAME] [--mode fast|reference] [--neck NAME]
         [--duration S] [--drift detrend|highpass|none] [--highpass-hz F]
         [--accel kinematic|specific_force] [--accel-units m/s2|g] [--rate-units rad/s|deg/s]
-        [--columns ax=AccX,wz=GyroZ,...] [--attitude0-deg ROLL,PITCH] [--body-motion]
+        [--columns ax=AccX,wz=GyroZ,...] [--attitude0-deg ROLL,PITCH]
+        [--gyro-bias none|still_start] [--body-motion]
     python -m hn_drake.comfort --vehicle 'logs/*.csv' | logs/ | A.csv B.csv ... --out DIR
         [--workers N | --dask ADDRESS] [the options above]
 
@@ -14,13 +15,15 @@ axes (x forward, y left, z up); missing columns are zero.  The accelerations are
 (gravity excluded) unless ``--accel specific_force`` declares them an IMU's specific force
 (f = a - g, +9.81 m/s^2 on z at rest; gravity is then removed along the attitude
 integrated from the rates, from the tilt of the log's still first second or
-``--attitude0-deg``).  ``--columns`` maps a logger's column names, ``--accel-units`` and
-``--rate-units`` its units (hn_drake.vehicle.Drive.from_csv).  Built-in manoeuvres
-(``--param`` sets their keyword arguments, e.g. ``speed_mps=20``): single_lane_change,
-double_lane_change, slalom, stop_and_go (hn_drake.vehicle).  ``--body-motion`` adds the
-car body's roll and pitch (hn_drake.vehicle.add_body_motion, passenger-car defaults) to a
-manoeuvre or to a log without roll/pitch rates.  Writes DIR/timeseries.csv,
-DIR/metrics.json and DIR/figures/*.png; the study is ``hn_drake.analysis.comfort``.
+``--attitude0-deg``; ``--gyro-bias still_start`` subtracts the rates' mean over that
+still second, a MEMS gyroscope's offset).  ``--columns`` maps a logger's column names,
+``--accel-units`` and ``--rate-units`` its units (hn_drake.vehicle.Drive.from_csv).
+Built-in manoeuvres (``--param`` sets their keyword arguments, e.g. ``speed_mps=20``):
+single_lane_change, double_lane_change, slalom, stop_and_go (hn_drake.vehicle).
+``--body-motion`` adds the car body's roll and pitch (hn_drake.vehicle.add_body_motion,
+passenger-car defaults) to a manoeuvre or to a log without roll/pitch rates.  Writes
+DIR/timeseries.csv, DIR/metrics.json and DIR/figures/*.png; the study is
+``hn_drake.analysis.comfort``.
 
 Many drives: ``--vehicle`` given a glob (quote it, or let the shell expand it), a folder
 (its ``*.csv``) or several files (or one file with ``--workers``/``--dask``) runs each
@@ -66,6 +69,7 @@ from hn_drake.vehicle import (
     ACCEL_KINDS,
     ACCEL_UNITS,
     DRIFT_METHODS,
+    GYRO_BIAS_METHODS,
     MANOEUVRES,
     RATE_UNITS,
     BodyMotionConfig,
@@ -76,7 +80,7 @@ from hn_drake.vehicle import (
 #: The options that only a --vehicle log takes, with their defaults.
 LOG_DEFAULTS: dict[str, object] = {"accel": "kinematic", "accel_units": "m/s2",
                                    "rate_units": "rad/s", "columns": None,
-                                   "attitude0_deg": None}
+                                   "attitude0_deg": None, "gyro_bias": "none"}
 
 
 def _pairs(text: str, option: str) -> dict[str, str]:
@@ -110,7 +114,7 @@ def drive_options(args: argparse.Namespace) -> DriveOptions:
         columns=None if args.columns is None else _pairs(args.columns, "--columns"),
         attitude0_rad=None if args.attitude0_deg is None else _attitude_rad(
             args.attitude0_deg),
-        body_motion=args.body_motion, controller=args.controller)
+        body_motion=args.body_motion, controller=args.controller, gyro_bias=args.gyro_bias)
 
 
 def build_drive(args: argparse.Namespace) -> DriveSpec:
@@ -189,6 +193,10 @@ def main(argv=None) -> int:
     ap.add_argument("--attitude0-deg", default=LOG_DEFAULTS["attitude0_deg"],
                     help="initial ROLL,PITCH [deg] of a specific-force log (default: from its "
                          "still first second); write --attitude0-deg=-2,1 for negative angles")
+    ap.add_argument("--gyro-bias", default=LOG_DEFAULTS["gyro_bias"],
+                    choices=GYRO_BIAS_METHODS,
+                    help="none (default: the rates as logged) or still_start: subtract the "
+                         "mean rate of the log's first second, when the car must not turn")
     ap.add_argument("--body-motion", action="store_true",
                     help="add the car body's roll and pitch (passenger-car defaults)")
     ap.add_argument("--workers", type=positive_int, default=1,

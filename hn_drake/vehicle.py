@@ -79,6 +79,13 @@ RATE_UNITS: dict[str, float] = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
 #: driving straight at constant speed) for this long [s]: its mean specific force over
 #: it gives the direction and size of gravity in vehicle axes.
 STILL_START_S = 1.0
+#: How a drive's gyroscope bias is handled: ``"none"`` (the rates as logged) or
+#: ``"still_start"`` (the mean rate of the first :data:`STILL_START_S` s, when the vehicle
+#: does not turn, is the bias, and is subtracted from every sample).  A MEMS gyroscope's
+#: uncalibrated zero-rate offset of even 0.1 deg/s tilts the integrated attitude by 6 deg
+#: a minute, which leaks g sin(6 deg) = 1 m/s^2 of gravity into the horizontal
+#: acceleration of a specific-force log.
+GYRO_BIAS_METHODS: tuple[str, ...] = ("none", "still_start")
 #: Relative tolerance on |mean specific force| of the still start against G_MPS2.
 #: Assumption: accelerometer scale errors are ~1 %; 10 % means wrong units or a start
 #: that is not still (a sustained 0.46 g).
@@ -137,6 +144,12 @@ class Drive:
         and the local gravity; a tilt and a sustained acceleration cannot be told apart,
         hence the still start).  With ``attitude0_rad`` given, g = :data:`G_MPS2`.  The
         log as read stays in ``specific_force_V``.
+    gyro_bias: ``"none"`` (default: a drive's rates are used as given; the built-in
+        manoeuvres and simulated logs have no bias, and a log that does not start still
+        would be corrupted) or ``"still_start"`` (:data:`GYRO_BIAS_METHODS`: the mean of
+        w_V over the first :data:`STILL_START_S` s is subtracted, before any attitude is
+        integrated; the drive must not turn then).  The bias removed is ``gyro_bias_V``
+        [rad/s] (zeros for "none").
 
     At least :data:`MIN_SAMPLES` samples over :data:`MIN_DURATION_S` s; every value finite.
     A drive declared kinematic whose mean a_z is near +-1 g (:data:`KINEMATIC_GUARD_G`) is
@@ -150,9 +163,12 @@ class Drive:
     v0_V: np.ndarray = field(default_factory=lambda: np.zeros(3))
     attitude0_rad: np.ndarray | None = None
     accel: InitVar[str] = "kinematic"
+    gyro_bias: InitVar[str] = "none"
     specific_force_V: np.ndarray | None = field(default=None, init=False, repr=False)
+    gyro_bias_V: np.ndarray = field(default_factory=lambda: np.zeros(3), init=False,
+                                    repr=False)
 
-    def __post_init__(self, accel: str) -> None:
+    def __post_init__(self, accel: str, gyro_bias: str) -> None:
         self.t = check_time(self.t, what="drive", min_samples=MIN_SAMPLES,
                             min_duration_s=MIN_DURATION_S)
         if self.t[0] != 0.0:
@@ -167,6 +183,13 @@ class Drive:
         self.v0_V = v0
         if accel not in ACCEL_KINDS:
             raise ValueError(f"accel must be one of {ACCEL_KINDS}, got {accel!r}")
+        if gyro_bias not in GYRO_BIAS_METHODS:
+            raise ValueError(f"gyro_bias must be one of {GYRO_BIAS_METHODS}, got {gyro_bias!r}")
+        if gyro_bias == "still_start":
+            self.gyro_bias_V = np.mean(self.w_V[self.t <= STILL_START_S], axis=0)
+            self.w_V = self.w_V - self.gyro_bias_V
+            bias = ", ".join(f"{b:.3g}" for b in np.degrees(self.gyro_bias_V))
+            self.description += f" (gyro bias ({bias}) deg/s of the still start removed)"
         attitude = None if self.attitude0_rad is None else _check_attitude(self.attitude0_rad)
         if accel == "kinematic":
             _guard_kinematic(self.acc_V)
@@ -202,7 +225,7 @@ class Drive:
     @classmethod
     def from_arrays(cls, t, acc_V=None, w_V=None, description: str = "",
                     v0_V=(0.0, 0.0, 0.0), attitude0_rad=None,
-                    accel: str = "kinematic") -> "Drive":
+                    accel: str = "kinematic", gyro_bias: str = "none") -> "Drive":
         """A drive from arrays; a missing acc_V or w_V is zero, t is shifted to start at 0.
 
         A specific-force drive needs acc_V (gravity is in it)."""
@@ -215,12 +238,14 @@ class Drive:
             raise ValueError(f"t must be one-dimensional, got shape {t.shape}")
         zeros = np.zeros((t.size, 3))
         return cls(t - t[0] if t.size else t, zeros if acc_V is None else acc_V,
-                   zeros if w_V is None else w_V, description, v0_V, attitude0_rad, accel)
+                   zeros if w_V is None else w_V, description, v0_V, attitude0_rad, accel,
+                   gyro_bias)
 
     @classmethod
     def from_csv(cls, path: str | Path, accel: str = "kinematic", accel_units: str = "m/s2",
                  rate_units: str = "rad/s", columns: Mapping[str, str] | None = None,
-                 attitude0_rad: Sequence[float] | None = None) -> "Drive":
+                 attitude0_rad: Sequence[float] | None = None,
+                 gyro_bias: str = "none") -> "Drive":
         """Read a drive log.
 
         Format: comma-separated, one header line naming the columns, then one row per
@@ -230,7 +255,8 @@ class Drive:
         case-insensitive, blank lines are skipped.  Lines starting with ``#`` are
         comments; ``# description: "..."`` (a JSON string), ``# v0_V_mps: vx, vy, vz``
         and ``# attitude0_rad: roll, pitch`` set those fields (:meth:`to_csv` writes them;
-        an ``attitude0_rad`` argument overrides the file's).  t is shifted to start at 0
+        an ``attitude0_rad`` argument overrides the file's; ``gyro_bias`` as in
+        :class:`Drive`).  t is shifted to start at 0
         and must be strictly increasing and uniform to 1e-6 relative (resample a log onto
         a uniform grid first, and give the time since the log's start: absolute epoch
         seconds lose that precision in float64).
@@ -273,7 +299,7 @@ class Drive:
             attitude0_rad = meta.get("attitude0_rad")
         try:
             return cls(t - t[0], acc, w, str(meta.get("description", f"log {path.name}")),
-                       meta.get("v0_V", np.zeros(3)), attitude0_rad, accel)
+                       meta.get("v0_V", np.zeros(3)), attitude0_rad, accel, gyro_bias)
         except ValueError as e:
             raise ValueError(f"{where}{e}") from None
 
@@ -1082,8 +1108,8 @@ class ManoeuvreDrive:
 @dataclass
 class CsvDrive:
     """A drive log (:meth:`Drive.from_csv`: ``accel``, ``accel_units``, ``rate_units``,
-    ``columns``, ``attitude0_rad`` as there) and, for a kinematic log without roll and
-    pitch rates, the car body's roll and pitch to add (``body_motion``)."""
+    ``columns``, ``attitude0_rad``, ``gyro_bias`` as there) and, for a kinematic log
+    without roll and pitch rates, the car body's roll and pitch to add (``body_motion``)."""
 
     path: str = ""
     accel: str = "kinematic"
@@ -1092,11 +1118,12 @@ class CsvDrive:
     columns: dict[str, str] = field(default_factory=dict)
     attitude0_rad: list[float] | None = None
     body_motion: BodyMotionConfig | None = None
+    gyro_bias: str = "none"
 
     def drive(self) -> Drive:
         d = Drive.from_csv(self.path, accel=self.accel, accel_units=self.accel_units,
                            rate_units=self.rate_units, columns=self.columns or None,
-                           attitude0_rad=self.attitude0_rad)
+                           attitude0_rad=self.attitude0_rad, gyro_bias=self.gyro_bias)
         return d if self.body_motion is None else add_body_motion(d, self.body_motion)
 
 

@@ -254,6 +254,34 @@ def test_stop_and_go_limits_and_stops():
     assert slow.acc_V[:, 0].min() == pytest.approx(-2.0)
 
 
+def test_jerk_profile_is_one_consistent_motion():
+    # s, v, a of the jerk-limited speed changes must be one motion: ds/dt = v (central
+    # differences of a cubic: error h^2 j / 6 ~ 3e-5 m/s at h = 10 ms, 2 m/s^3) and dv/dt
+    # = a (a has kinks where the jerk steps: error up to h |dj| / 4 = 5e-3 m/s^2 there),
+    # and the distance covered is the closed form of the segments.
+    segments = [(1.0, 0.0), *vh._speed_change(-10.0, 2.5, 2.0), (2.0, 0.0),
+                *vh._speed_change(10.0, 1.5, 2.0)]
+    t = np.arange(0.0, sum(d for d, _ in segments), 0.01)
+    s, v, a = vh._jerk_profile(segments, 10.0, t)
+    np.testing.assert_allclose(np.gradient(s, t)[1:-1], v[1:-1], atol=1e-4)
+    np.testing.assert_allclose(np.gradient(v, t)[1:-1], a[1:-1], atol=6e-3)
+    # braking from 10 m/s at a constant -2.5 m/s^2 with jerk-limited ends covers v^2/(2a)
+    # plus v * ramp / 2 (each ramp's mean speed lag, symmetric ramps): 20 + 10 = 30 m
+    s_stop, v_stop, _ = vh._jerk_profile(segments[1:4], 10.0, np.array([sum(
+        d for d, _ in segments[1:4])]))
+    assert v_stop[0] == pytest.approx(0.0, abs=1e-12)
+    assert s_stop[0] == pytest.approx(10.0**2 / (2 * 2.5) + 10.0 * (2.5 / 2.0) / 2)
+
+
+def test_stop_and_go_waits_stop_s_at_each_stop():
+    for kwargs, still_s in (({}, 2 * 2.0), ({"stop_s": 1.5, "cycles": 3}, 3 * 1.5)):
+        drive = vh.stop_and_go(**kwargs)
+        # standing still: no acceleration (exactly 0 off the ramps) at (near) zero speed
+        speed = drive.v0_V[0] + vh._cumint(drive.acc_V[:, 0], drive.dt)
+        still = (drive.acc_V[:, 0] == 0.0) & (speed < 0.5)
+        assert np.sum(still) * drive.dt == pytest.approx(still_s, abs=0.03)
+
+
 def test_too_fast_manoeuvre_warns():
     with pytest.warns(UserWarning, match="exceeds 1 g"):
         vh.double_lane_change(speed_mps=80 / 3.6)

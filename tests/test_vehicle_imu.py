@@ -276,6 +276,53 @@ def test_cli_reads_an_imu_log(tmp_path, monkeypatch):
     np.testing.assert_allclose(drive.attitude0_rad, np.radians([2.0, 1.0]), atol=1e-12)
 
 
+def test_gyro_bias_of_the_still_start_is_removed(tmp_path, monkeypatch):
+    # A MEMS gyroscope's uncalibrated zero-rate offsets (here 0.3, -0.5, 0.8 deg/s) tilt
+    # the integrated attitude, and the gravity removed along it leaks into the horizontal
+    # acceleration: T1 ends metres off.  The lane change starts still (w = 0 before 2 s),
+    # so the mean rate of its first second is the bias itself, to rounding.
+    t, R, a_W, w_V, _ = _imu_lane_change()
+    f_V = _to_V(R, a_W + [0.0, 0.0, G])
+    bias = np.radians([0.3, -0.5, 0.8])
+    clean = vh.Drive.from_arrays(t, acc_V=f_V, w_V=w_V, accel="specific_force")
+    biased = vh.Drive.from_arrays(t, acc_V=f_V, w_V=w_V + bias, accel="specific_force")
+    fixed = vh.Drive.from_arrays(t, acc_V=f_V, w_V=w_V + bias, accel="specific_force",
+                                 gyro_bias="still_start")
+    np.testing.assert_allclose(fixed.gyro_bias_V, bias, rtol=1e-12)
+    np.testing.assert_array_equal(clean.gyro_bias_V, np.zeros(3))
+    assert "gyro bias (0.3, -0.5, 0.8) deg/s" in fixed.description
+    X_clean, X_biased, X_fixed = (vh.drive_to_t1(d)[1] for d in (clean, biased, fixed))
+    # the bias subtracted to ~1e-17 rad/s: the same T1 motion to rounding
+    np.testing.assert_allclose(X_fixed, X_clean, atol=1e-9)
+    assert np.max(np.abs(X_biased[:, :3] - X_clean[:, :3])) > 1.0  # kept: metres off
+    # a kinematic drive's rates are corrected the same way (no attitude is integrated
+    # for its gravity, but T1's orientation and the seat's rates come from them)
+    kin = vh.Drive.from_arrays(t, acc_V=_to_V(R, a_W), w_V=w_V + bias,
+                               attitude0_rad=np.radians([2.0, 1.0]), gyro_bias="still_start")
+    np.testing.assert_allclose(kin.w_V, w_V, atol=1e-15)
+    with pytest.raises(ValueError, match="gyro_bias must be one of"):
+        vh.Drive.from_arrays(t, acc_V=f_V, accel="specific_force", gyro_bias="mean")
+    # through the command: --gyro-bias still_start reaches the log's reading, and the
+    # scenario's YAML keeps it (a re-run reads the log the same way)
+    path = _logger_csv(tmp_path / "imu.csv", f_V, w_V + bias, t, 1.0, 1.0)
+    argv = ["--vehicle", str(path), "--accel", "specific_force", "--gyro-bias",
+            "still_start", "--columns",
+            "t=Time,ax=AccX,ay=AccY,az=AccZ,wx=GyroX,wy=GyroY,wz=GyroZ",
+            "--out", str(tmp_path / "run")]
+    drive = _cli_drive(argv, monkeypatch)
+    np.testing.assert_allclose(drive.gyro_bias_V, bias, rtol=1e-12)
+    np.testing.assert_allclose(drive.acc_V, clean.acc_V, atol=1e-9)
+    from hn_drake.scenario import Scenario
+
+    sc = Scenario.vehicle(str(path), drive_options={
+        "accel": "specific_force", "gyro_bias": "still_start", "columns": {
+            "t": "Time", "ax": "AccX", "ay": "AccY", "az": "AccZ", "wx": "GyroX",
+            "wy": "GyroY", "wz": "GyroZ"}})
+    again = Scenario.from_yaml(sc.to_yaml())
+    assert "gyro_bias: still_start" in sc.to_yaml()
+    np.testing.assert_array_equal(again.drive.w_V, sc.drive.w_V)
+
+
 @pytest.mark.parametrize("extra, message", [
     ([], "--accel specific_force"),
     (["--accel", "specific_force", "--columns", "ax"], "--columns item 'ax'"),

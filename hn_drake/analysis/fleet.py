@@ -51,6 +51,7 @@ from hn_drake.vehicle import (
     ACCEL_KINDS,
     ACCEL_UNITS,
     DRIFT_METHODS,
+    GYRO_BIAS_METHODS,
     RATE_UNITS,
     BodyMotionConfig,
     CsvDrive,
@@ -85,7 +86,8 @@ class DriveOptions:
     Reading (``hn_drake.vehicle.Drive.from_csv``): ``accel`` "kinematic" | "specific_force",
     ``accel_units`` "m/s2" | "g", ``rate_units`` "rad/s" | "deg/s", ``columns`` {name:
     logger column} (e.g. {"ax": "AccX"}), ``attitude0_rad`` (roll, pitch) [rad] of a
-    specific-force log (None: from its still first second), ``body_motion``: add the car
+    specific-force log (None: from its still first second), ``gyro_bias`` "none" |
+    "still_start" (subtract the mean rate of the still first second), ``body_motion``: add the car
     body's roll and pitch (``hn_drake.vehicle.add_body_motion``, passenger-car defaults;
     only for drives without roll/pitch rates).
     Simulating (``Scenario.vehicle``): ``config`` (a name of
@@ -109,6 +111,7 @@ class DriveOptions:
     attitude0_rad: tuple[float, float] | None = None
     body_motion: bool = False
     controller: str | None = None
+    gyro_bias: str = "none"
 
     def __post_init__(self) -> None:
         from hn_drake.plant import NECK_SET_NAMES
@@ -121,6 +124,7 @@ class DriveOptions:
                                      ("accel", self.accel, ACCEL_KINDS),
                                      ("accel_units", self.accel_units, sorted(ACCEL_UNITS)),
                                      ("rate_units", self.rate_units, sorted(RATE_UNITS)),
+                                     ("gyro_bias", self.gyro_bias, GYRO_BIAS_METHODS),
                                      ("controller", self.controller,
                                       (None, "mpc", "pid", "passive"))):
             if value not in allowed:
@@ -158,7 +162,8 @@ def drive_spec_for(path: str | Path, options: DriveOptions) -> CsvDrive:
     return CsvDrive(str(path), options.accel, options.accel_units, options.rate_units,
                     dict(options.columns or {}),
                     None if options.attitude0_rad is None else list(options.attitude0_rad),
-                    BodyMotionConfig() if options.body_motion else None)
+                    BodyMotionConfig() if options.body_motion else None,
+                    gyro_bias=options.gyro_bias)
 
 
 def read_drive(path: str | Path, options: DriveOptions) -> Drive:
