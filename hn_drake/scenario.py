@@ -19,7 +19,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from hn_drake.controllers import ControllerFamily, MpcConfig, PassiveConfig, PidConfig
 from hn_drake.integrators import IntegratorConfig
-from hn_drake.model import NeckModel
+from hn_drake.model import GRAVITY_W, NeckModel
 from hn_drake.perturbation import (
     DEFAULT_LATERAL,
     CsvTrunk,
@@ -29,7 +29,7 @@ from hn_drake.perturbation import (
     StillTrunk,
     TrunkMotion,
 )
-from hn_drake.plant import Q_INITIAL_RAD, PlantConfig
+from hn_drake.plant import Q_INITIAL_RAD, PlantConfig, rot_intrinsic_xyz
 from hn_drake.sensors import SensorConfig
 from hn_drake.vehicle import VehicleTrunk, drive_spec
 
@@ -308,12 +308,11 @@ class Scenario:
         gives the seat-level metrics.
         start_settled: start the neck at its passive equilibrium (the posture the
         ``muscle`` configuration settles to, about 4 deg from the paper's initial one with
-        the paper neck), so that the metrics show the drive's effect, not the settling.
+        the paper neck) under the gravity T1 feels at t = 0, g_T1 = R_WT^T (g_W - a_WT)
+        (a car standing on a banked or sloped road, as a specific-force log's still start
+        reports it, tilts T1), so that the metrics show the drive's effect, not the
+        settling.
         """
-        if start_settled:
-            plant = kw.pop("plant", None) or PlantConfig()
-            q_eq = NeckModel(config=plant).passive_equilibrium(plant.q_initial_rad)
-            kw["plant"] = dataclasses.replace(plant, q_initial_rad=[float(q) for q in q_eq])
         if isinstance(t1_motion, TrunkMotion):
             t1_motion = t1_motion.spec.path if isinstance(t1_motion.spec, CsvTrunk) else None
             if t1_motion is None:
@@ -325,6 +324,12 @@ class Scenario:
                              [float(x) for x in t1_offset_V_m], tf,
                              None if t1_motion is None else str(t1_motion))
         motion = trunk.motion()
+        if start_settled:
+            plant = kw.pop("plant", None) or PlantConfig()
+            x0 = motion.evaluate(0.0)  # T1 [q; v; a] (18) in W at t = 0
+            g_T1 = rot_intrinsic_xyz(x0[3:6]).T @ (GRAVITY_W - x0[12:15])
+            q_eq = NeckModel(config=plant).passive_equilibrium(plant.q_initial_rad, g_T1)
+            kw["plant"] = dataclasses.replace(plant, q_initial_rad=[float(q) for q in q_eq])
         sc = cls.make(f"vehicle: {motion.description.removeprefix('vehicle: ')}", motion,
                       config, mode, duration=duration or motion.duration, seed=seed, **kw)
         return sc

@@ -126,6 +126,39 @@ def test_still_car_tilted_gives_no_motion(roll_deg, pitch_deg):
     assert np.max(np.abs(vh.drive_to_t1(given)[1][:, :3])) < 1e-9
 
 
+def test_a_tilted_still_start_begins_settled():
+    # A car standing on a road banked 5 deg and sloped 3 deg (what a specific-force log's
+    # still start reports) tilts T1: the neck must start at its passive equilibrium under
+    # that gravity, so that a drive's metrics show the drive, not the settling.
+    import dataclasses
+
+    from hn_drake import Scenario, simulate
+    from hn_drake.plant import NECK_JOINTS
+
+    t = np.arange(int(2 * FS) + 1) / FS
+    R0 = (_rot(1, math.radians(3.0)) @ _rot(0, math.radians(5.0)))[0]
+    tilted = vh.Drive.from_arrays(t, acc_V=np.tile(R0.T @ [0.0, 0.0, G], (t.size, 1)),
+                                  accel="specific_force")
+    level = vh.Drive.from_arrays(t, w_V=np.zeros((t.size, 3)))
+    sc = Scenario.vehicle(tilted, config="passive")
+    sc_level = Scenario.vehicle(level, config="passive")
+    names = [f"q_{j}" for j in NECK_JOINTS]
+    q = simulate(sc).signals[names].to_numpy()
+    # settled: no motion beyond the 1 ms plant's rounding (measured 9e-18 rad)
+    assert np.max(np.abs(q - q[0])) < 1e-8
+    # started from the level equilibrium instead, the tilted neck moves (a sign error in
+    # the tilt, or the level gravity, would do this too)
+    wrong = sc.replace(plant=dataclasses.replace(sc.plant,
+                                                 q_initial_rad=sc_level.plant.q_initial_rad))
+    q_wrong = simulate(wrong).signals[names].to_numpy()
+    assert np.max(np.abs(q_wrong - q_wrong[0])) > 1e-3
+    # the banked road bends the roll joints (lower 2.8 deg, upper 0.11 deg), the slope
+    # the pitch joints (lower 1.7 deg)
+    dq = np.subtract(sc.plant.q_initial_rad, sc_level.plant.q_initial_rad)
+    roll = [i for i, j in enumerate(NECK_JOINTS) if "roll" in j]
+    assert np.min(np.abs(dq[roll])) > 1e-3
+
+
 def test_explicit_attitude_that_is_wrong_drifts():
     # the gravity removal follows the attitude it is given: 1 deg wrong leaves g sin 1 deg
     t = np.arange(int(10 * FS) + 1) / FS
