@@ -22,8 +22,8 @@ Built-in manoeuvres (``--param`` sets their keyword arguments, e.g. ``speed_mps=
 single_lane_change, double_lane_change, slalom, stop_and_go (hn_drake.vehicle).
 ``--body-motion`` adds the car body's roll and pitch (hn_drake.vehicle.add_body_motion,
 passenger-car defaults) to a manoeuvre or to a log without roll/pitch rates.  Writes
-DIR/timeseries.csv, DIR/metrics.json and DIR/figures/*.png; the study is
-``hn_drake.analysis.comfort``.
+DIR/timeseries.csv (not with ``--no-timeseries``), DIR/metrics.json and
+DIR/figures/*.png; the study is ``hn_drake.analysis.comfort``.
 
 Many drives: ``--vehicle`` given a glob (quote it, or let the shell expand it), a folder
 (its ``*.csv``) or several files (or one file with ``--workers``/``--dask``) runs each
@@ -148,7 +148,7 @@ def _main_batch(args: argparse.Namespace) -> int:
         process_pool_mapper(min(args.workers, len(paths))) if args.workers > 1 else None)
     try:
         result = run_fleet(paths, args.out, options, mapper=mapper,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, timeseries=not args.no_timeseries)
     finally:
         if mapper is not None:
             mapper.close()
@@ -204,6 +204,9 @@ def main(argv=None) -> int:
     ap.add_argument("--dask", default=None,
                     help="many drives: Dask scheduler address (tcp://host:port)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--no-timeseries", action="store_true",
+                    help="write no timeseries.csv (metrics, figures, scenario only: a 1 h "
+                         "drive's is ~290 MB)")
     add_neck_argument(ap)
     add_controller_argument(ap)
     args = ap.parse_args(argv)
@@ -230,7 +233,8 @@ def _main_one(args: argparse.Namespace, batch_options: bool) -> int:
     prepare(status=status)
     bar, cb = (None, None) if args.no_progress else progress_bar(config, sc.duration)
     try:
-        metrics = simulate_and_write(sc, args.out, options.meta(), progress=cb)
+        metrics = simulate_and_write(sc, args.out, options.meta(), progress=cb,
+                                     timeseries=not args.no_timeseries)
     finally:
         if bar is not None:
             bar.close()
@@ -248,7 +252,10 @@ def _main_one(args: argparse.Namespace, batch_options: bool) -> int:
           f" MSI at the end {m['msi_percent']['head_final']:.2f} %")
     for w in m["warnings"]:
         print(f"  WARNING {w}")
-    print(f"wrote {args.out}/ (timeseries.csv metrics.json {' '.join(metrics['figures'])})")
+    written = ["metrics.json", *metrics["figures"], "scenario.yaml"]
+    if not args.no_timeseries:
+        written.insert(0, "timeseries.csv")
+    print(f"wrote {args.out}/ ({' '.join(written)})")
     return 0
 
 

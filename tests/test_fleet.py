@@ -260,3 +260,24 @@ def test_a_dask_cluster_gives_the_serial_numbers(logs, tmp_path):
     cols = [c for c in fleet.METRIC_COLUMNS if c != "rtf"]
     pd.testing.assert_frame_equal(dask.summary[cols], serial.summary[cols])
     assert list(dask.summary["status"]) == ["ok", "ok"]
+
+
+def test_no_timeseries_writes_the_same_metrics_without_the_table(batch, logs, tmp_path):
+    # A fleet of hour-long drives without their ~290 MB tables: the same metrics and
+    # figures, no timeseries.csv, in a batch and in the one-drive command.
+    _, out = batch
+    lean = tmp_path / "lean"
+    assert comfort.main(["--vehicle", str(logs / "calm.csv"), str(logs / "rough.csv"),
+                         "--out", str(lean), "--no-timeseries", "--no-progress"]) == 0
+    one = tmp_path / "one"
+    assert comfort.main(["--vehicle", str(logs / "calm.csv"), "--out", str(one),
+                         "--no-timeseries", "--no-progress"]) == 0
+    assert not (one / "timeseries.csv").exists() and (one / "metrics.json").exists()
+    for n in SINES:
+        assert not (lean / n / "timeseries.csv").exists()
+        assert (out / n / "timeseries.csv").exists()
+        got = json.loads((lean / n / "metrics.json").read_text())
+        want = json.loads((out / n / "metrics.json").read_text())
+        assert _comparable(got) == _comparable(want)
+        assert sorted(p.name for p in (lean / n / "figures").iterdir()) == sorted(
+            p.name for p in (out / n / "figures").iterdir())

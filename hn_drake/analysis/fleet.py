@@ -200,13 +200,14 @@ def _write_json_atomic(path: Path, data: dict) -> None:
 
 def simulate_and_write(scenario: Scenario, out: str | Path, meta: Mapping[str, object],
                        progress: Callable[[float, float], None] | None = None,
-                       extra: Mapping[str, object] | None = None) -> dict:
+                       extra: Mapping[str, object] | None = None,
+                       timeseries: bool = True) -> dict:
     """Simulates a vehicle scenario, analyses it (``comfort_report``) and writes
-    ``out/timeseries.csv``, ``out/figures/*.png`` and, last and atomically,
-    ``out/metrics.json`` (the report's metrics, ``meta``, RTF, solver statistics,
-    warnings, the figures' names, then ``extra``).  Nothing is written before the
-    simulation has finished.  Returns the metrics.  The one-drive command and every
-    drive of a batch are written by this function."""
+    ``out/timeseries.csv`` (unless ``timeseries`` is False), ``out/figures/*.png`` and,
+    last and atomically, ``out/metrics.json`` (the report's metrics, ``meta``, RTF,
+    solver statistics, warnings, the figures' names, then ``extra``).  Nothing is written
+    before the simulation has finished.  Returns the metrics.  The one-drive command and
+    every drive of a batch are written by this function."""
     from hn_drake.analysis.comfort import comfort_report, plot_comfort
     from hn_drake.scenario import save_scenarios
     from hn_drake.simulate import simulate
@@ -218,7 +219,8 @@ def simulate_and_write(scenario: Scenario, out: str | Path, meta: Mapping[str, o
     del res  # its signals (~60 columns at 100 Hz) are copied into the report's time series
     out.mkdir(parents=True, exist_ok=True)
     save_scenarios(out, {scenario.name: scenario})  # python -m hn_drake.run re-runs it
-    report.timeseries.to_csv(out / "timeseries.csv", index=False, float_format="%.7g")
+    if timeseries:  # 100 Hz, ~100 columns: ~290 MB for a 1 h drive
+        report.timeseries.to_csv(out / "timeseries.csv", index=False, float_format="%.7g")
     files = plot_comfort(report, out / "figures")
     metrics = {**report.metrics, **meta, **run,
                "figures": [f"figures/{f}" for f in files], **(extra or {})}
@@ -290,6 +292,8 @@ class DriveTask:
     #: "bar" (a tqdm bar: serial runs in this process), "lines" (a line every
     #: PROGRESS_EVERY_S: workers) or None.
     progress: str | None = None
+    #: Write the drive's timeseries.csv (False: metrics, figures and scenario only).
+    timeseries: bool = True
 
     @property
     def name(self) -> str:
@@ -318,7 +322,8 @@ def _complete(folder: Path) -> dict | None:
 
 
 def plan_fleet(paths: Sequence[Path], out: Path, options: DriveOptions,
-               progress: str | None = None) -> tuple[list[DriveTask], list[DriveTask]]:
+               progress: str | None = None,
+               timeseries: bool = True) -> tuple[list[DriveTask], list[DriveTask]]:
     """(all tasks, those still to run).  Checks everything and writes nothing: one
     ValueError for two files with the same stem, a reserved stem, or a folder already
     done with other options."""
@@ -336,7 +341,7 @@ def plan_fleet(paths: Sequence[Path], out: Path, options: DriveOptions,
     record = options.as_record()
     for i, (stem, p) in enumerate(by_stem.items(), 1):
         task = DriveTask(str(p), str(out / stem), file_sha256(p), options, i, len(by_stem),
-                         progress)
+                         progress, timeseries)
         tasks.append(task)
         done = _complete(out / stem)
         if done is not None and done["fleet"].get("sha256") == task.sha256:
@@ -386,7 +391,7 @@ def run_task(task: DriveTask) -> str:
         elif task.progress == "lines":
             progress = _Lines(task, sc.duration)
         simulate_and_write(sc, folder, task.options.meta(), progress=progress,
-                           extra={"fleet": task.record()})
+                           extra={"fleet": task.record()}, timeseries=task.timeseries)
         return "ok"
     except Exception as e:  # noqa: BLE001 - a bad drive is reported; the others go on
         message = " ".join(f"{type(e).__name__}: {e}".split())
@@ -553,19 +558,22 @@ class _Watcher(threading.Thread):
 
 def run_fleet(drives: str | Path | Iterable[str | Path], out: str | Path,
               options: DriveOptions | None = None, mapper: Callable | None = None,
-              progress: bool = True) -> FleetResult:
+              progress: bool = True, timeseries: bool = True) -> FleetResult:
     """Runs every drive that ``drives`` names (globs, folders, files: :func:`find_drives`)
     into ``out/<stem>/``, skipping those done before, and writes ``out/summary.csv`` and
     ``out/figures/summary.png`` (module docstring).  ``mapper``: None (serial, in this
     process) or a mapper of ``hn_drake.analysis.tuning`` (its ``close`` is the caller's).
     Bad input (no drive found, clashing names, a folder done with other options) raises
-    one ValueError before anything is written; a bad drive is a row of the summary."""
+    one ValueError before anything is written; a bad drive is a row of the summary.
+    ``timeseries``: False writes no drive's timeseries.csv (a fleet of long drives: ~290
+    MB an hour each); a resume skips a drive done either way."""
     t0 = time.perf_counter()
     options = options or DriveOptions()
     out = Path(out)
     paths = find_drives(drives)
     tasks, pending = plan_fleet(paths, out, options,
-                                ("bar" if mapper is None else "lines") if progress else None)
+                                ("bar" if mapper is None else "lines") if progress else None,
+                                timeseries)
     out.mkdir(parents=True, exist_ok=True)
     for t in pending:  # a retried or changed drive: no stale result may stand for it
         for name in (METRICS_FILE, ERROR_FILE):
