@@ -20,9 +20,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from hn_drake.analysis.importance import feature_importance
 from hn_drake.analysis.tuning import TuningRun, TuningSpec, process_pool_mapper, write_results
 from hn_drake.analysis.twin import make_synthetic_twin
-from hn_drake.importance import feature_importance
 from hn_drake.controllers.mpc import PAPER_WEIGHTS
 from hn_drake.perturbation import MultisineSpec
 
