@@ -10,7 +10,6 @@ import pytest
 
 from hn_drake import Scenario, simulate
 
-
 ANALYSIS = Path(__file__).resolve().parents[1] / "analysis"
 
 
