@@ -19,7 +19,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from hn_drake.controllers import ControllerFamily, MpcConfig, PassiveConfig, PidConfig
 from hn_drake.integrators import IntegratorConfig
-from hn_drake.model import GRAVITY_W, NeckModel
+from hn_drake.model import NeckModel
 from hn_drake.perturbation import (
     DEFAULT_LATERAL,
     CsvTrunk,
@@ -29,8 +29,9 @@ from hn_drake.perturbation import (
     StillTrunk,
     TrunkMotion,
 )
-from hn_drake.plant import Q_INITIAL_RAD, PlantConfig, rot_intrinsic_xyz
+from hn_drake.plant import Q_INITIAL_RAD, PlantConfig
 from hn_drake.sensors import SensorConfig
+from hn_drake.trunk_frame import effective_gravity_T1
 from hn_drake.vehicle import VehicleTrunk, drive_spec
 
 TrunkSpec = MultisineTrunk | CsvTrunk | StillTrunk | SampledTrunk | VehicleTrunk
@@ -326,8 +327,8 @@ class Scenario:
         motion = trunk.motion()
         if start_settled:
             plant = kw.pop("plant", None) or PlantConfig()
-            x0 = motion.evaluate(0.0)  # T1 [q; v; a] (18) in W at t = 0
-            g_T1 = rot_intrinsic_xyz(x0[3:6]).T @ (GRAVITY_W - x0[12:15])
+            # "hold": R_WT^T (g_W - a_WT), T1's acceleration at t = 0 included
+            g_T1 = effective_gravity_T1(motion.evaluate(0.0), "hold", plant.gravity_W)
             q_eq = NeckModel(config=plant).passive_equilibrium(plant.q_initial_rad, g_T1)
             kw["plant"] = dataclasses.replace(plant, q_initial_rad=[float(q) for q in q_eq])
         sc = cls.make(f"vehicle: {motion.description.removeprefix('vehicle: ')}", motion,

@@ -186,7 +186,7 @@ class Drive:
         if gyro_bias not in GYRO_BIAS_METHODS:
             raise ValueError(f"gyro_bias must be one of {GYRO_BIAS_METHODS}, got {gyro_bias!r}")
         if gyro_bias == "still_start":
-            self.gyro_bias_V = np.mean(self.w_V[self.t <= STILL_START_S], axis=0)
+            self.gyro_bias_V = _still_mean(self.t, self.w_V)
             self.w_V = self.w_V - self.gyro_bias_V
             bias = ", ".join(f"{b:.3g}" for b in np.degrees(self.gyro_bias_V))
             self.description += f" (gyro bias ({bias}) deg/s of the still start removed)"
@@ -345,10 +345,15 @@ def _guard_kinematic(acc_V: np.ndarray) -> None:
             "removes gravity")
 
 
+def _still_mean(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The mean of samples x (n, 3) over the drive's still start, t <= STILL_START_S."""
+    return np.mean(x[t <= STILL_START_S], axis=0)
+
+
 def _still_start(t: np.ndarray, f_V: np.ndarray) -> tuple[np.ndarray, float]:
     """Initial (roll, pitch) [rad] and |g| [m/s^2] from the mean specific force of the first
     :data:`STILL_START_S` s (a still vehicle reads f = -g)."""
-    f0 = np.mean(f_V[t <= STILL_START_S], axis=0)
+    f0 = _still_mean(t, f_V)
     g = float(np.linalg.norm(f0))
     if abs(g - G_MPS2) > STILL_GRAVITY_RTOL * G_MPS2:
         raise ValueError(
