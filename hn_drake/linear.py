@@ -51,6 +51,7 @@ The MPC's law here is its QP's unconstrained minimiser (torque and angle bounds 
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -106,9 +107,16 @@ def single_threaded_blas():
     states) are too small for a threaded BLAS: OpenBLAS's threads spin against the work
     and against other fit workers (measured: 1.09 s against 0.25 s of CPU a ``muscle``
     LatEC + B8EC candidate with two fits on two cores; ``bench/linear_frf.py``)."""
-    from threadpoolctl import threadpool_limits
+    return _blas_controller().limit(limits=1, user_api="blas")
 
-    return threadpool_limits(1, user_api="blas")
+
+@functools.cache
+def _blas_controller():
+    """threadpoolctl's view of the loaded BLAS libraries, found once a process (finding
+    them costs ~3 ms, paid by every candidate of a fit otherwise)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
 
 
 def _linearize(scenario, directions, settle_s, structured, method, scheme, max_freq_hz,

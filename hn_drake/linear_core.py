@@ -65,25 +65,44 @@ def difference_columns(evaluate: Callable[[int, float], np.ndarray], steps: np.n
 def colour_columns(pattern: np.ndarray) -> list[np.ndarray]:
     """A greedy colouring of the columns of a sparsity ``pattern`` (m, k; True: may be
     nonzero): groups of columns no two of which share a row, so that one difference per
-    group gives all its columns (Curtis, Powell & Reid 1974)."""
+    group gives all its columns (Curtis, Powell & Reid 1974), the columns taken largest
+    first (most rows first; Coleman & More 1983): ``muscle``'s 87 columns in 33 colours,
+    the bound its densest row sets, against 42 in their own order."""
     pattern = np.asarray(pattern, bool)
     groups: list[list[int]] = []
     rows: list[np.ndarray] = []
-    for j in range(pattern.shape[1]):
+    for j in np.argsort(-pattern.sum(axis=0), kind="stable"):
         for g, r in zip(groups, rows, strict=True):
             if not np.any(r & pattern[:, j]):
-                g.append(j)
+                g.append(int(j))
                 r |= pattern[:, j]
                 break
         else:
-            groups.append([j])
+            groups.append([int(j)])
             rows.append(pattern[:, j].copy())
-    return [np.array(g, int) for g in groups]
+    return [np.array(sorted(g), int) for g in groups]
+
+
+#: An entry of a difference Jacobian whose change |J_ij h_j| is below this share of its
+#: row's largest is no coupling for the sparsity pattern (``significant_pattern``): it is
+#: below the forward difference's own error (O(h), h = 1e-6 relative) and round-off.
+#: Measured (``muscle``, 87 columns): every row's entries are either >= 1e-2 or <= 1e-4 of
+#: its largest for the input columns; the symmetric planes' couplings (lateral input into
+#: pitch states) sit at 1e-7-1e-5, the curvature the forward step leaves.
+PATTERN_RTOL = 1e-6
+
+
+def significant_pattern(J: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """The sparsity pattern (m, k) of a difference Jacobian: |J_ij h_j| above
+    PATTERN_RTOL of max_j |J_ij h_j| (an entry below is the difference's noise)."""
+    change = np.abs(J) * np.abs(np.asarray(steps, float))[None, :]
+    return change > PATTERN_RTOL * np.max(change, axis=1, initial=0.0)[:, None]
 
 
 def coloured_difference_columns(evaluate: Callable[[np.ndarray, np.ndarray], np.ndarray],
                                 steps: np.ndarray, pattern: np.ndarray,
-                                nominal: np.ndarray) -> tuple[np.ndarray, bool]:
+                                nominal: np.ndarray, colours: list[np.ndarray] | None = None
+                                ) -> tuple[np.ndarray, bool]:
     """Forward-difference columns (m, k) as ``difference_columns`` gives them, one
     evaluation per colour of ``pattern`` (``colour_columns``): ``evaluate(idx, s)``
     returns f with the directions ``idx`` displaced by ``s`` at once.  Entries outside the
@@ -91,12 +110,12 @@ def coloured_difference_columns(evaluate: Callable[[np.ndarray, np.ndarray], np.
     checked by one more evaluation along all directions at once with random weights:
     returns (J, whether that directional difference matches J v to CHECK_RTOL of the
     rows' scale).  A wrong zero (a coupling the pattern lost) shows in it unless it is
-    below that tolerance."""
+    below that tolerance.  ``colours``: ``colour_columns(pattern)`` if the caller has it."""
     steps = np.asarray(steps, float)
     pattern = np.asarray(pattern, bool)
     m, k = len(nominal), len(steps)
     J = np.zeros((m, k))
-    for g in colour_columns(pattern):
+    for g in colour_columns(pattern) if colours is None else colours:
         d = evaluate(g, steps[g]) - nominal
         for j in g:
             rows = pattern[:, j]
@@ -260,11 +279,25 @@ class FrequencySolver:
         if self._hess is None:
             M = z[:, None, None] * np.eye(self.m) - self.A[None]
             return np.linalg.solve(M, R[..., None])[..., 0]
+        return self._solve_hess(z, R @ self._hess[0])  # Q' r per frequency
+
+    def solve_columns(self, z: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """X (n_f, m, k) with (z_i I - A) X_i = R for R (m, k) at every z_i: the same
+        right-hand sides at every z, one factorisation a z for all k of them."""
+        return self._solve_columns(np.atleast_1d(z), np.asarray(R))
+
+    def _solve_columns(self, z: np.ndarray, R: np.ndarray) -> np.ndarray:
+        if self._hess is None:
+            M = z[:, None, None] * np.eye(self.m) - self.A[None]
+            return np.linalg.solve(M, np.broadcast_to(R, (len(z),) + R.shape))
+        b = np.broadcast_to(self._hess[0].T @ R, (len(z),) + R.shape)
+        return self._solve_hess(z, b)
+
+    def _solve_hess(self, z: np.ndarray, b: np.ndarray) -> np.ndarray:
         from scipy.linalg import solve_banded
 
         Q, band = self._hess
-        b = R @ Q  # Q' r per frequency
-        out = np.empty((len(z), self.m), complex)
+        out = np.empty((len(z),) + b.shape[1:], complex)
         for i in range(len(z)):
             bi = band.copy()
             bi[self.m - 1] += z[i]

@@ -35,6 +35,7 @@ from hn_drake.linear_core import (
     difference_columns,
     krylov_subspace,
     newton_fixed_point,
+    significant_pattern,
 )
 from hn_drake.linear_model import InputBasis, LinearLoop
 from hn_drake.linear_probe import (
@@ -58,7 +59,8 @@ class _Jacobian:
     expansion T (n_full, n)."""
 
     def __init__(self, probe: LoopProbe, groups, scheme: str, directions=None,
-                 basis: InputBasis | None = None, pattern: np.ndarray | None = None):
+                 basis: InputBasis | None = None, pattern: np.ndarray | None = None,
+                 pattern_columns: tuple | None = None):
         self.probe, self.groups, self.scheme = probe, groups, scheme
         x = probe.pack(groups)
         self.x = x
@@ -72,54 +74,79 @@ class _Jacobian:
         self.nominal_next = probe.pack(st0)
         h = L.REL_STEP * np.maximum(1.0, np.abs(x))
 
-        def tick_state(i, s):
+        directions = dict(directions or {})
+        inputs = self._input_rows(directions, basis) if directions else {}
+        names = list(inputs)
+        n_u = basis.n_u if inputs else 0
+        n_state = len(self.N)
+        # the columns: the N states', then per direction its n_u input coefficients'
+        steps = np.concatenate([h[self.N]] + [L.REL_STEP / inputs[d][1] for d in names])
+        self.columns = column_signature(n_state, directions, n_u)
+        if pattern is not None and pattern_columns != self.columns:
+            # another input set: the state columns' pattern alone, if the states are alike
+            same = pattern_columns is not None and pattern_columns[0] == n_state
+            pattern = pattern[:, :n_state] if same else None
+        times = probe.t_ref + basis.tau_s if inputs else ()
+
+        def tick_cols(idx, s):
+            """f with the columns ``idx`` displaced by ``s`` at once (states and inputs)."""
+            idx, s = np.atleast_1d(idx), np.broadcast_to(s, np.shape(np.atleast_1d(idx)))
             xs = x.copy()
-            xs[self.N[i]] += s
-            st, raw = probe.tick(probe.unpack(xs, groups))
+            values = None
+            for i, si in zip(idx, s, strict=True):
+                if i < n_state:
+                    xs[self.N[i]] += si
+                else:
+                    d, j = divmod(int(i) - n_state, n_u)
+                    v = si * inputs[names[d]][0][j]
+                    values = v if values is None else values + v
+            st, raw = probe.tick(probe.unpack(xs, groups), times if values is not None
+                                 else (), values)
             return np.concatenate([probe.pack(st), raw])
 
         self.colouring = "none"
         J = None
         if pattern is not None and scheme == "forward":
-            def tick_many(idx, s):
-                xs = x.copy()
-                xs[self.N[idx]] += s
-                st, raw = probe.tick(probe.unpack(xs, groups))
-                return np.concatenate([probe.pack(st), raw])
-
-            J, ok = coloured_difference_columns(tick_many, h[self.N], pattern, f0)
-            n_col = len(colour_columns(pattern))
-            self.colouring = (f"{n_col} colours for {len(self.N)} columns, checked" if ok
+            # a pattern of the state columns alone (inputs changed): inputs one by one
+            k = len(steps) if pattern.shape[1] == len(steps) else n_state
+            colours = _colours(pattern[:, :k])
+            J, ok = coloured_difference_columns(tick_cols, steps[:k], pattern[:, :k], f0,
+                                                colours)
+            n_col = len(colours)
+            self.colouring = (f"{n_col} colours for {k} columns, checked" if ok
                               else f"{n_col} colours failed the check: every column")
             if not ok:
                 J = None
+            elif k < len(steps):
+                J = np.hstack([J, difference_columns(lambda i, s: tick_cols(k + i, s),
+                                                     steps[k:], scheme, f0)])
         if J is None:
-            J = difference_columns(tick_state, h[self.N], scheme, f0)
-            self.pattern = J != 0.0
+            J = difference_columns(tick_cols, steps, scheme, f0)
+            self.pattern = significant_pattern(J, steps)
         else:
-            self.pattern = pattern
-        self.A_N, self.C_N = J[:n_full], J[n_full:]
+            self.pattern = (pattern if pattern.shape[1] == len(steps)
+                            else significant_pattern(J, steps))
+        self.A_N, self.C_N = J[:n_full, :n_state], J[n_full:, :n_state]
         self.B_full, self.D = {}, {}
-        for name, e in (directions or {}).items():
-            self.B_full[name], self.D[name] = self._inputs(e, basis, f0)
+        for d, name in enumerate(names):
+            cols = slice(n_state + d * n_u, n_state + (d + 1) * n_u)
+            self.B_full[name], self.D[name] = J[:n_full, cols], J[n_full:, cols]
         self._reduce_plan()
 
-    def _inputs(self, e: np.ndarray, basis: InputBasis, f0: np.ndarray):
-        probe, n_full = self.probe, len(self.x)
-        times = probe.t_ref + basis.tau_s
-        rows = []
-        for j in range(basis.n_u):
-            s = basis.samples(j)  # (n_tau, 3): q, v, a per unit
-            rows.append(np.concatenate([s[:, k:k + 1] * e[None, :] for k in range(3)], 1))
-        scale = np.array([max(1.0, np.max(np.abs(r))) for r in rows])
-
-        def tick_input(j, s):
-            st, raw = probe.tick(self.groups, times, s * rows[j])
-            return np.concatenate([probe.pack(st), raw])
-
-        # steps L.REL_STEP of the largest sample (m, m/s or m/s^2 per unit of c_j)
-        J = difference_columns(tick_input, L.REL_STEP / scale, self.scheme, f0)
-        return J[:n_full], J[n_full:]
+    @staticmethod
+    def _input_rows(directions: dict, basis: InputBasis) -> dict:
+        """Per direction: (its n_u input coefficients as T1 samples (n_tau, 18): q, v, a of
+        the six coordinates per unit, their scales: the largest sample, at least 1)."""
+        out = {}
+        for name, e in directions.items():
+            rows = []
+            for j in range(basis.n_u):
+                s = basis.samples(j)  # (n_tau, 3): q, v, a per unit
+                rows.append(np.concatenate([s[:, k:k + 1] * e[None, :] for k in range(3)],
+                                           1))
+            # steps L.REL_STEP of the largest sample (m, m/s or m/s^2 per unit of c_j)
+            out[name] = (rows, np.array([max(1.0, np.max(np.abs(r))) for r in rows]))
+        return out
 
     def _reduce_plan(self) -> None:
         N, P = self.N, self.P
@@ -204,17 +231,41 @@ class _Chord:
 class _Warm:
     """What the last linearisation of a state layout leaves the next: its Newton chord,
     its fixed point (None where the fixed point is not isolated), and its Jacobian's
-    sparsity pattern (the state columns'; for the colouring)."""
+    sparsity pattern (the state and input columns', ``column_signature``; for the
+    colouring)."""
 
     chord: _Chord
     x_star: np.ndarray | None
     pattern: np.ndarray
+    columns: tuple
 
 
 #: The last fast Jacobian and fixed point per state layout (``reuse``): the next
 #: linearisation's Newton chord and start, so that a fit's thousands of candidates skip the
 #: chord's own differences and the settling run.
 _CHORDS: dict[tuple, _Warm] = {}
+
+
+_COLOURS: dict[bytes, list[np.ndarray]] = {}
+
+
+def _colours(pattern: np.ndarray) -> list[np.ndarray]:
+    """``colour_columns(pattern)``, the last few patterns' kept (a fit's candidates share
+    one; ~9 ms to colour)."""
+    key = pattern.shape[1].to_bytes(4, "little") + np.packbits(pattern).tobytes()
+    if key not in _COLOURS:
+        if len(_COLOURS) > 8:
+            _COLOURS.clear()
+        _COLOURS[key] = colour_columns(pattern)
+    return _COLOURS[key]
+
+
+def column_signature(n_state: int, directions: dict, n_u: int) -> tuple:
+    """What a Jacobian's columns are: the state count, then each input direction's name and
+    T1 direction (6,) with its n_u Taylor coefficients; a cached sparsity pattern colours
+    the inputs only where this is the same."""
+    return (n_state, n_u) + tuple((k, tuple(float(v) for v in e))
+                                  for k, e in directions.items())
 
 
 def _layout_key(probe: LoopProbe) -> tuple:
@@ -297,6 +348,7 @@ def linearize_fast(probe: LoopProbe, directions: dict, settle_s: float, scheme: 
     cached = _CHORDS.get(key) if reuse else None
     chord = cached.chord if cached is not None else None
     pattern = cached.pattern if cached is not None else None
+    pattern_columns = cached.columns if cached is not None else None
     x, beyond = None, False
     if cached is not None and cached.x_star is None:
         cached, start = None, f"settled for {settle_s} s (a continuum of fixed points)"
@@ -341,10 +393,10 @@ def linearize_fast(probe: LoopProbe, directions: dict, settle_s: float, scheme: 
     tau = probe.sample_phases(groups)
     basis = InputBasis.taylor(tau, max_freq_hz)
     jac = _Jacobian(probe, groups, scheme, directions, basis,
-                    pattern if colour else None)
+                    pattern if colour else None, pattern_columns)
     if reuse:
         _CHORDS[key] = _Warm(jac.chord(), x if _isolated_fixed_point(jac.A) else None,
-                             jac.pattern)
+                             jac.pattern, jac.columns)
     names, J, nominal = signal_jacobian(probe, jac.raw0)
     labels = probe.layout.labels
     N = jac.N

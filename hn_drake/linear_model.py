@@ -199,19 +199,29 @@ class LinearLoop:
         matter in steady state (``steady_states``; the others are 0 there)."""
         self._check_direction(direction)
         f = np.atleast_1d(np.asarray(freq_hz, float))
-        key = (direction, f.tobytes(), np.asarray(u).tobytes())
-        if key in self._responses:
-            return self._responses[key]
         keep = self.steady_states()
-        if self._solver is None:
-            self._solver = FrequencySolver(self.A[np.ix_(keep, keep)])
-        z = np.exp(2j * np.pi * f * TICK_S)
+        W = self._transfer(f)[direction]  # (n_f, n_keep, n_u)
         out = np.zeros((len(f), self.n), complex)
-        out[:, keep] = self._solver.solve(z, np.asarray(u) @ self.B[direction][keep].T)
-        if len(self._responses) > 16:
-            self._responses.clear()
-        self._responses[key] = out
+        out[:, keep] = np.einsum("fmk,fk->fm", W, np.asarray(u))
         return out
+
+    def _transfer(self, f: np.ndarray) -> dict[str, np.ndarray]:
+        """{direction: (zI - A)^-1 B (n_f, n_keep, n_u)} on the steady states at
+        ``freq_hz`` f: every direction's input columns in one factorisation a line (a fit
+        asks the same lines for its FRFs and its regime check, of every axis)."""
+        key = f.tobytes()
+        if key not in self._responses:
+            keep = self.steady_states()
+            if self._solver is None:
+                self._solver = FrequencySolver(self.A[np.ix_(keep, keep)])
+            names = list(self.B)
+            R = np.hstack([self.B[d][keep] for d in names])
+            W = self._solver.solve_columns(np.exp(2j * np.pi * f * TICK_S), R)
+            if len(self._responses) > 16:
+                self._responses.clear()
+            k = np.cumsum([0] + [self.B[d].shape[1] for d in names])
+            self._responses[key] = {d: W[:, :, k[i]:k[i + 1]] for i, d in enumerate(names)}
+        return self._responses[key]
 
     def feedthrough(self, direction: str, u) -> np.ndarray:
         """D_raw u (n_f, n_raw): the raw ports' direct response to the input ``u``."""

@@ -198,19 +198,22 @@ def gravity_torques_nm(plant: PlantConfig, q_rad: Sequence[float]) -> np.ndarray
 
 
 def rest_angles_for_posture(plant_config: PlantConfig, stiffness: Sequence[float],
-                            target_q: Sequence[float]) -> tuple[float, ...]:
+                            target_q: Sequence[float],
+                            tau_g_nm: Sequence[float] | None = None) -> tuple[float, ...]:
     """The springs' rest angles (5,) [rad] that make ``target_q`` the passive equilibrium of
     ``plant_config`` with the joint stiffnesses ``stiffness`` [N m/rad]:
     q_rest = target_q - tau_g(target_q) / k, exactly (K diagonal; the gravity torques from
     the plant itself: they do not depend on the springs).  A joint with k = 0 keeps the
     plant's rest angle, and needs tau_g = 0 there (else no rest angle can hold the posture:
-    ValueError).  Use with ``dataclasses.replace(plant_config, stiffness_nm_per_rad=...,
-    q_rest_rad=...)``."""
+    ValueError).  ``tau_g_nm``: ``gravity_torques_nm(plant_config, target_q)`` if the caller
+    has it (a fit's candidates share it).  Use with ``dataclasses.replace(plant_config,
+    stiffness_nm_per_rad=..., q_rest_rad=...)``."""
     k = np.asarray(stiffness, float)
     q = np.asarray(target_q, float)
     if k.shape != (len(NECK_JOINTS),) or q.shape != (len(NECK_JOINTS),):
         raise ValueError(f"need {len(NECK_JOINTS)} stiffnesses and target angles")
-    tau_g = gravity_torques_nm(plant_config, q)
+    tau_g = (gravity_torques_nm(plant_config, q) if tau_g_nm is None
+             else np.asarray(tau_g_nm, float))
     rest = np.array(plant_config.q_rest_rad, float)
     for i in range(len(k)):
         if k[i] != 0.0:

@@ -404,3 +404,76 @@ def test_coloured_columns_equal_the_columns_and_a_lost_coupling_is_caught():
     lost[i, j] = False
     J_bad, ok_bad = coloured_difference_columns(many, steps, lost, nominal)
     assert not ok_bad and J_bad[i, j] == 0.0
+
+
+def test_the_pattern_keeps_a_weak_coupling_and_drops_the_difference_noise():
+    """``significant_pattern``: a coupling at 1e-3 of its row stays in the pattern (so the
+    colouring cannot merge it away), an entry at 1e-9 of its row (a forward difference's
+    curvature, h = 1e-6) does not; the step scales each column's change."""
+    from hn_drake.linear_core import PATTERN_RTOL, significant_pattern
+
+    J = np.array([[1.0, 1e-3, 1e-9, 0.0],
+                  [0.0, 2.0, 0.0, 1e-9]])
+    steps = np.ones(4)
+    assert PATTERN_RTOL < 1e-3
+    np.testing.assert_array_equal(significant_pattern(J, steps),
+                                  [[True, True, False, False], [False, True, False, False]])
+    # a column stepped 1e6 times further changes its rows 1e6 times more: not noise
+    big = significant_pattern(J, np.array([1.0, 1.0, 1e6, 1.0]))
+    assert big[0, 2] and not big[1, 3]
+
+
+def test_solving_for_every_input_column_at_once_equals_one_column_at_a_time():
+    """``FrequencySolver.solve_columns`` (one factorisation a line for all right-hand
+    sides) against ``solve`` per column, on both of its paths (dense LU, Hessenberg)."""
+    from hn_drake.linear_core import FrequencySolver
+
+    rng = np.random.default_rng(7)
+    z = np.exp(2j * np.pi * np.array([0.3, 1.7, 6.0]) * 0.01)
+    for m, dense_max in ((12, 250), (12, 4)):
+        A = 0.3 * rng.standard_normal((m, m))
+        R = rng.standard_normal((m, 3))
+        solver = FrequencySolver(A, dense_max=dense_max)
+        W = solver.solve_columns(z, R)
+        for k in range(3):
+            col = solver.solve(z, np.broadcast_to(R[:, k], (len(z), m)))
+            np.testing.assert_allclose(W[:, :, k], col, rtol=1e-12, atol=1e-12)
+        # and the true inverse: (z I - A) W = R
+        for i, zi in enumerate(z):
+            np.testing.assert_allclose((zi * np.eye(m) - A) @ W[i], R, atol=1e-10)
+
+
+def test_inputs_coloured_with_the_states_give_the_uncoloured_loop():
+    """A warm linearisation colours the two input directions' Taylor columns together
+    with the state columns (the lateral and the fore-aft inputs move different rows):
+    fewer ticks, and the FRFs of both axes equal those of every column on its own to
+    1e-6 relative (measured 1e-8 for ``muscle``: the pattern drops entries below 1e-6 of
+    their row, the forward differences' own error)."""
+    import hn_drake.linear_fast as LF
+    from hn_drake.linear import MAX_FREQ_HZ
+
+    sc = Scenario.lateral(config="muscle", duration=2 * SPEC.period_s, spec=SPEC)
+    dirs = {"y": input_direction("y"), "x": input_direction("x")}
+    LF._CHORDS.clear()
+    linearize(sc, dirs, settle_s=1.0)  # the pattern of this layout and these columns
+    runs = {}
+    for colour in (False, True):
+        probe = LoopProbe(sc, ["x", "y"])
+        runs[colour] = LF.linearize_fast(probe, dirs, 1.0, "forward", MAX_FREQ_HZ,
+                                         colour=colour)
+        runs[colour].scenario = sc
+        runs[colour].ticks = probe.ticks_run
+    plain, coloured = runs[False], runs[True]
+    # "K colours for M columns, checked": M counts the states' and both inputs' columns
+    text = coloured.info["colouring"]
+    assert text.endswith("checked"), text
+    n_colours, n_cols = int(text.split()[0]), int(text.split(" for ")[1].split()[0])
+    n_inputs = 2 * (coloured.info["input_basis_order"] + 1)
+    assert n_cols > n_inputs and n_colours < n_cols - n_inputs
+    assert coloured.ticks < plain.ticks - 20  # the inputs' 2 x 14 columns mostly merged
+    lines = SPEC.lines_hz()
+    for sig, axis in (("roll_per_y", "y"), ("head_vy/t1_vy", "y"), ("pitch_per_x", "x"),
+                      ("head_vx/t1_vx", "x")):
+        np.testing.assert_allclose(linear_frf(coloured, sig, lines, axis),
+                                   linear_frf(plain, sig, lines, axis), rtol=1e-6,
+                                   err_msg=sig)

@@ -72,6 +72,17 @@ def _paper_posture() -> tuple[float, ...]:
     return tuple(float(q) for q in passive_posture_rad(PlantConfig()))
 
 
+@functools.cache
+def _posture_gravity_nm(base: str) -> tuple[float, ...]:
+    """The gravity torques [N m] at the paper posture of the base neck's plant (its masses
+    alone: every pitch-stiffness candidate shares them; built once a process)."""
+    from hn_drake.neck_rules import gravity_torques_nm
+    from hn_drake.plant import PlantConfig
+
+    return tuple(float(t) for t in gravity_torques_nm(PlantConfig(neck=base),
+                                                      _paper_posture()))
+
+
 def neck_record(neck: dict, base: str = "paper") -> dict:
     """The "neck" record of a fitted configuration (``hn_drake.neck_sets.fitted_neck_set``)
     from passive-neck parameter values: their joints' stiffness [N m/rad] and damping
@@ -107,7 +118,8 @@ def _rest_angles(base: str, stiffness: list[float]) -> dict[str, float]:
     from hn_drake.neck_sets import NECK_JOINTS
     from hn_drake.plant import PlantConfig
 
-    rest = rest_angles_for_posture(PlantConfig(neck=base), stiffness, _paper_posture())
+    rest = rest_angles_for_posture(PlantConfig(neck=base), stiffness, _paper_posture(),
+                                   _posture_gravity_nm(base))
     return {j: float(rest[NECK_JOINTS.index(j)]) for j in ("lower_pitch", "upper_pitch")}
 
 

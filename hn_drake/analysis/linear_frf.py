@@ -201,12 +201,12 @@ def multisine_amplitudes(scenario) -> tuple[np.ndarray, np.ndarray]:
     return ms.lines_hz(), a
 
 
-def periodic_response(lin: LinearLoop, signals=None, scenario=None, n_periods: int = 1
-                      ) -> dict:
+def periodic_response(lin: LinearLoop, signals=None, scenario=None, n_periods: int = 1,
+                      state_rows: slice | None = None) -> dict:
     """The loop's periodic steady state under ``scenario``'s multisine (default: the
     linearised scenario): {"t": (n,) [s], "signals": DataFrame (n, signals) of the 10 ms
     samples (nominal + linear response), "x": (n, n_full) deviation of the Context's state
-    at t_k + THETA (``LinearLoop.full_state``)}.
+    at t_k + THETA (``LinearLoop.full_state``), or of its ``state_rows`` alone}.
     The times are t = k T of the multisine's clock (the samples after the fade-in)."""
     scenario = scenario or lin.scenario
     coord, _ = scenario_direction(scenario)
@@ -219,7 +219,12 @@ def periodic_response(lin: LinearLoop, signals=None, scenario=None, n_periods: i
     z = np.exp(2j * np.pi * lines * TICK_S)
     X = lin.state_response(coord, lines, u)
     E = np.exp(2j * np.pi * np.outer(t, lines))  # (n, n_f)
-    x = lin.full_state(np.real((E * a) @ X))
+    x_model = np.real((E * a) @ X)
+    if state_rows is None:
+        x = lin.full_state(x_model)
+    else:  # the rows asked (the regime check's plan): T's rows alone
+        x = x_model[:, state_rows] if lin.expand is None else x_model @ lin.expand[
+            state_rows].T
     names = lin.signal_names if signals is None else list(signals)
     idx = [lin.signal_index(s) for s in names]
     Y = (X @ lin.C_raw.T + lin.feedthrough(coord, u)) / z[:, None]
@@ -249,8 +254,10 @@ def linear_regime(lin: LinearLoop, scenario=None) -> dict:
     RMS at which the first bound would be reached (the response scales with it),
     "rms": the scenario's}."""
     scenario = scenario or lin.scenario
-    pr = periodic_response(lin, [f"tau_{j}" for j in _joints()], scenario)
-    x = pr["x"]
+    plan = _plan_info(lin)
+    pr = periodic_response(lin, [f"tau_{j}" for j in _joints()], scenario,
+                           state_rows=plan[0] if plan is not None else slice(0, 0))
+    x = pr["x"]  # the plan's rows (MPC), else none
     lo, hi = _bounds(lin)
     rms = float(scenario.trunk.multisine.rms)
     out = {"rms": rms, "torque_margin": np.inf, "angle_margin": np.inf,
@@ -263,16 +270,15 @@ def linear_regime(lin: LinearLoop, scenario=None) -> dict:
     nominal_tau = lin.signal_nominal[[lin.signal_index(f"tau_{j}") for j in _joints()]]
     # without an MPC: the joint torques (tau_active: the controller's and the
     # integrators' together; the PID clamps its own share, so this is conservative)
-    plan = _plan_info(lin)
     if plan is not None:
         sl, nX, nU, ctrl = plan
         x0 = lin.x_star[sl]
         U0 = x0[nX:nX + nU].reshape(-1, 5)
-        dU = x[:, sl][:, nX:nX + nU].reshape(len(x), -1, 5)
+        dU = x[:, nX:nX + nU].reshape(len(x), -1, 5)
         values.append((U0, dU, lo, hi))
         shape = ctrl.plan_layout[2]
         Xn = x0[:nX].reshape(shape)[..., :5]
-        dXn = x[:, sl][:, :nX].reshape(len(x), *shape)[..., :5]
+        dXn = x[:, :nX].reshape(len(x), *shape)[..., :5]
         qlo, qhi = ctrl.mpc.q_min, ctrl.mpc.q_max
         amin = min(np.min(Xn + dXn - qlo), np.min(qhi - Xn - dXn))
         out["angle_margin"] = float(amin)

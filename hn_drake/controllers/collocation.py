@@ -8,6 +8,7 @@ Order of the scheme: 2d - 1 (7 for d = 4).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,22 @@ def _lagrange_basis(nodes: np.ndarray):
     return polys
 
 
+@functools.cache
+def _unit_basis(d: int) -> tuple:
+    """The Lagrange basis on [0, tau_1..tau_d] (a pure function of d, built once: every
+    MPC a fit builds needs it)."""
+    return tuple(_lagrange_basis(np.concatenate([[0.0], radau_points(d)])))
+
+
+@functools.cache
+def _unit_matrices(d: int) -> tuple[np.ndarray, np.ndarray]:
+    """(D (d, d+1), w (d,)) of ``CollocationScheme`` for degree d (copied out)."""
+    basis, tau = _unit_basis(d), radau_points(d)
+    D = np.array([[b.deriv()(t) for b in basis] for t in tau])
+    w = np.array([b.integ()(1.0) - b.integ()(0.0) for b in basis])[1:]
+    return D, w
+
+
 @dataclass(frozen=True)
 class CollocationScheme:
     """Radau IIA collocation on N intervals of length h with d points each.
@@ -62,13 +79,11 @@ class CollocationScheme:
 
     @property
     def D(self) -> np.ndarray:
-        basis = _lagrange_basis(self.nodes_unit)
-        return np.array([[b.deriv()(t) for b in basis] for t in self.tau])
+        return _unit_matrices(self.d)[0].copy()
 
     @property
     def w(self) -> np.ndarray:
-        basis = _lagrange_basis(self.nodes_unit)
-        return np.array([b.integ()(1.0) - b.integ()(0.0) for b in basis])[1:]
+        return _unit_matrices(self.d)[1].copy()
 
     def forecast_times(self, t0: float = 0.0) -> np.ndarray:
         """T_H of Eq. 1: (N d + 1,) times."""
@@ -82,7 +97,7 @@ class CollocationScheme:
         Node values X (N d + 1, n) -> P @ X at times relative to t0; times past the
         horizon extrapolate the last interval's polynomial.
         """
-        basis = _lagrange_basis(self.nodes_unit)
+        basis = _unit_basis(self.d)
         P = np.zeros((len(times_rel), self.N * self.d + 1))
         for r, t in enumerate(times_rel):
             k = int(min(max(np.floor(t / self.h), 0), self.N - 1))
