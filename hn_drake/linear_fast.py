@@ -15,9 +15,13 @@ stated tolerance and tested against the full one:
    instead of 1102.  The model's state is then [the other states; c] with plan = Q c
    (``LinearLoop.expand``); the plan's dropped directions are unreachable, their poles 0.
 2. **One tick per column gives both A's column and C's** (the full method runs them
-   twice), and T1's motion enters as the coefficients of a polynomial in the tick's time
-   (``InputBasis.taylor``: ~16 directions at 10 Hz instead of the 39 phase x quantity
-   samples).
+   twice), T1's motion enters as the coefficients of a polynomial in the tick's time
+   (``InputBasis.taylor``: 14 directions an axis at 10 Hz instead of the 39 phase x
+   quantity samples), and a warm linearisation runs one tick per colour of the last
+   Jacobian's sparsity (Curtis-Powell-Reid over the state and the input columns
+   together: the lateral and fore-aft inputs move different rows; the pattern without
+   the differences' noise, ``linear_core.significant_pattern``; checked by one random
+   directional difference): ``muscle`` with two input axes 35 ticks instead of 87.
 3. **The frequency sweep is a batched dense solve on ~80 states** instead of a Hessenberg
    reduction of 609 (``FrequencySolver``).
 """
@@ -252,7 +256,7 @@ _COLOURS: dict[bytes, list[np.ndarray]] = {}
 def _colours(pattern: np.ndarray) -> list[np.ndarray]:
     """``colour_columns(pattern)``, the last few patterns' kept (a fit's candidates share
     one; ~9 ms to colour)."""
-    key = pattern.shape[1].to_bytes(4, "little") + np.packbits(pattern).tobytes()
+    key = np.array(pattern.shape, np.int64).tobytes() + np.packbits(pattern).tobytes()
     if key not in _COLOURS:
         if len(_COLOURS) > 8:
             _COLOURS.clear()
