@@ -300,11 +300,19 @@ def _isolated_fixed_point(A: np.ndarray) -> bool:
     return marginal <= frozen
 
 
+#: Newton-chord steps at most with a reused chord (``_solve_fixed_point``).
+REUSED_CHORD_ITER = 16
+
+
 def _solve_fixed_point(probe: LoopProbe, groups0, x0: np.ndarray, chord: _Chord | None,
-                       chord_from: str) -> tuple[np.ndarray, list[float], str]:
+                       chord_from: str, pattern: np.ndarray | None = None,
+                       pattern_columns: tuple | None = None
+                       ) -> tuple[np.ndarray, list[float], str]:
     """Newton-chord from ``x0`` with ``chord`` (None: forward differences at x0); a
-    reused chord that diverges or stalls is recomputed once.  Returns (x, residuals,
-    where the chord came from); the residual may still exceed FIXED_POINT_TOL."""
+    reused chord that diverges or stalls is recomputed once (coloured by the last
+    Jacobian's ``pattern`` where given: a loop with slow modes, ``muscle_uneck_his``,
+    stalls its reused chord at every candidate).  Returns (x, residuals, where the chord
+    came from); the residual may still exceed FIXED_POINT_TOL."""
     if chord is None:
         chord = _Jacobian(probe, groups0, "forward").chord()
 
@@ -312,9 +320,14 @@ def _solve_fixed_point(probe: LoopProbe, groups0, x0: np.ndarray, chord: _Chord 
         return probe.pack(probe.tick(probe.unpack(x, groups0))[0])
 
     reused = chord_from.startswith("reused")
-    try:  # a reused chord is dropped as soon as it stalls (its convergence rate > 1/2)
+    # a reused chord is dropped as soon as it stalls (its convergence rate > 1/2); while it
+    # converges it may take REUSED_CHORD_ITER steps: a tick each, against ~25 ticks and
+    # the plan's Krylov subspace for a new chord (``muscle_uneck_his``: 0.1 a step from a
+    # start 0.1-0.2 off, 10 steps to 1e-9)
+    try:
         x, residuals = newton_fixed_point(phi, x0, chord.A, FIXED_POINT_TOL,
                                           correct=chord.newton_step,
+                                          max_iter=REUSED_CHORD_ITER if reused else 8,
                                           stall_ratio=0.5 if reused else None)
         diverged = not np.all(np.isfinite(x))
     except RuntimeError:  # a reused chord far from this loop's: its step blew up (NaN)
@@ -324,7 +337,8 @@ def _solve_fixed_point(probe: LoopProbe, groups0, x0: np.ndarray, chord: _Chord 
     if reused and (diverged or residuals[-1] > FIXED_POINT_TOL):
         # recompute where the reused chord got (if it got anywhere), else at the start
         start = x if not diverged and residuals[-1] < residuals[0] else x0
-        chord = _Jacobian(probe, probe.unpack(start, groups0), "forward").chord()
+        chord = _Jacobian(probe, probe.unpack(start, groups0), "forward",
+                          pattern=pattern, pattern_columns=pattern_columns).chord()
         chord_from += (", diverged: recomputed at the start" if diverged
                        else ", then the state it stalled at")
         # the chord of this map near its fixed point: linear convergence at ~0.05-0.1 an
@@ -363,7 +377,7 @@ def linearize_fast(probe: LoopProbe, directions: dict, settle_s: float, scheme: 
 
         try:  # a stalled chord is recomputed once where it stalled (_solve_fixed_point)
             x, residuals, chord_from = _solve_fixed_point(probe, groups0, x0, chord,
-                                                          "reused")
+                                                          "reused", pattern, pattern_columns)
         except RuntimeError:  # a step left the plant's domain (NaN): settle instead
             x = None
         if x is not None and np.all(np.isfinite(x)) and residuals[-1] <= FIXED_POINT_TOL:
@@ -386,7 +400,8 @@ def linearize_fast(probe: LoopProbe, directions: dict, settle_s: float, scheme: 
         x0 = probe.pack(groups0)
         try:
             x, residuals, chord_from = _solve_fixed_point(
-                probe, groups0, x0, chord, "reused" if chord is not None else "settled state")
+                probe, groups0, x0, chord, "reused" if chord is not None else "settled state",
+                pattern, pattern_columns)
         except RuntimeError:  # a reused chord's step left the plant's domain: a fresh one
             if chord is None:
                 raise

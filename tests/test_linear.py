@@ -477,3 +477,33 @@ def test_inputs_coloured_with_the_states_give_the_uncoloured_loop():
         np.testing.assert_allclose(linear_frf(coloured, sig, lines, axis),
                                    linear_frf(plain, sig, lines, axis), rtol=1e-6,
                                    err_msg=sig)
+
+
+def test_a_reused_chord_takes_more_steps_before_it_is_recomputed(monkeypatch):
+    """A warm candidate's reused Newton chord converges linearly where the loop has slow
+    modes (``muscle_uneck_his``): it may take up to REUSED_CHORD_ITER steps (a tick each)
+    before a new chord (its own differences and the plan's Krylov subspace) is made; with
+    fewer allowed the chord is recomputed, coloured, and the loop is the same (FRFs to
+    1e-4 relative: measured 5e-6; this loop's linearisation is reproducible between
+    starts only to that order, README, against 1e-9 for ``muscle``)."""
+    import hn_drake.linear_fast as LF
+
+    def lateral(**kw):
+        return Scenario.lateral(config="muscle_uneck_his", duration=2 * SPEC.period_s,
+                                spec=SPEC, **kw)
+
+    lines = SPEC.lines_hz()
+    out, default = {}, LF.REUSED_CHORD_ITER
+    for n_iter in (default, 3):
+        monkeypatch.setattr(LF, "REUSED_CHORD_ITER", n_iter)
+        LF._CHORDS.clear()
+        linearize(lateral(), settle_s=1.0)
+        out[n_iter] = linearize(lateral(tunables={"ty1": 78.92 * 1.3}), settle_s=1.0)
+        assert "warm" in out[n_iter].info["start"]
+    many, few = out[default], out[3]
+    assert many.info["chord"] == "reused" and len(many.info["newton_residuals"]) > 3
+    assert few.info["chord"] == "reused, then the state it stalled at"
+    assert few.info["ticks_run"] > many.info["ticks_run"]
+    for sig in ("roll_per_y", "head_vy/t1_vy"):
+        np.testing.assert_allclose(linear_frf(many, sig, lines), linear_frf(few, sig, lines),
+                                   rtol=1e-4, err_msg=sig)
