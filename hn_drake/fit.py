@@ -63,6 +63,11 @@ def parser() -> ArgumentParser:
     ap.add_argument("--fit-neck", action="store_true",
                     help="also fit the passive neck of the sets' planes (roll stiffness "
                          "and damping; pitch damping), in sourced ranges")
+    ap.add_argument("--no-drive-check", action="store_true",
+                    help="keep a candidate whose linear loop drifts out of its joint limits "
+                         "on a built-in drive (hn_drake.analysis.drive_check; the linear "
+                         "evaluator's check, on by default; a fit made before it resumes "
+                         "either way)")
     ap.add_argument("--workers", type=positive_int, default=1, help="local processes")
     ap.add_argument("--dask", default=None, help="Dask scheduler address (tcp://host:port)")
     ap.add_argument("--resume", action="store_true",
@@ -89,7 +94,8 @@ def _run(args) -> int:
     config, = split_configs(args.config)
     spec = FitSpec(config=config, sets=[s.strip() for s in args.data.split(",")],
                    mode=args.mode, neck=args.fit_neck,
-                   neck_set=args.neck, evaluator=args.evaluator)  # checked before writing
+                   neck_set=args.neck, evaluator=args.evaluator,
+                   drive_check=not args.no_drive_check)  # checked before writing
     run = FitRun(spec, args.out, budget=args.budget, popsize=args.popsize,
                  sigma0=args.sigma0, seed=args.seed,
                  stall_generations=args.stall_generations, stall_rtol=args.stall_rtol)

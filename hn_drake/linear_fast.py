@@ -435,6 +435,8 @@ def linearize_fast(probe: LoopProbe, directions: dict, settle_s: float, scheme: 
             "plan_levels": jac.levels, "input_basis_order": basis.order,
             "max_freq_hz": max_freq_hz, "chord": chord_from, "start": start,
             "neck_q_rad": probe.neck_angles_rad(groups).tolist(),
+            "neck_q_limits_rad": [probe.hns.hn.neck_q_lower.tolist(),
+                                  probe.hns.hn.neck_q_upper.tolist()],
             "colouring": jac.colouring}
     return LinearLoop(scenario=probe.scenario, A=jac.A, B=jac.B, C_raw=jac.C_raw,
                       D_raw=jac.D, basis=basis, directions=directions, signal_names=names,

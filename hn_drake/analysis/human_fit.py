@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hn_drake.analysis.drive_check import loop_rejection
 from hn_drake.analysis.fit_neck import (  # noqa: F401 (re-exported)
     NECK_BOUNDS,
     NECK_PARAMETER_JOINTS,
@@ -222,6 +223,8 @@ class FitSpec:
     neck_set: str = "paper"
     #: how a candidate's FRF is computed (``EVALUATORS``; "auto" is resolved here)
     evaluator: str = "auto"
+    #: reject a candidate whose linear loop drifts out of its limits on a drive
+    drive_check: bool = True  # (``drive_check.loop_rejection``; linear evaluator only)
 
     def plant(self):
         from hn_drake.plant import PlantConfig
@@ -296,11 +299,9 @@ def candidate_evaluation(spec: FitSpec, params: dict[str, float],
             return None, "non-finite objective", {}
         flat = {f"{s}:{k}": v for s, d in res["fevals"].items() for k, v in d.items()}
         lin = res["signals"].get("linear_loop") if spec.evaluator == "linear" else None
-        if lin is not None:  # the closed loop's poles come with the linear evaluation
-            flat["spectral_radius"] = rho = float(lin.spectral_radius)
-            if rho > UNSTABLE_RADIUS:
-                return None, f"unstable closed loop (spectral radius {rho:.6f})", flat
-        return value, "", flat
+        reason = "" if lin is None else loop_rejection(lin, flat, UNSTABLE_RADIUS,
+                                                       spec.drive_check)
+        return (None if reason else value), reason, flat
     except Exception as e:  # noqa: BLE001 - a failed candidate is recorded, not hidden
         return None, f"{type(e).__name__}: {e}", {}
 
@@ -370,8 +371,9 @@ class FitRun:
     stall_rtol: float = 1e-3
 
     def _settings(self) -> dict:
-        out = {"spec": asdict(self.spec), "budget": self.budget, "popsize": self.popsize,
-               "sigma0": self.sigma0, "seed": self.seed}
+        spec = asdict(self.spec)  # drive_check apart: a checkpoint before it compares equal
+        out = {"spec": spec, "drive_check": spec.pop("drive_check"), "budget": self.budget,
+               "popsize": self.popsize, "sigma0": self.sigma0, "seed": self.seed}
         if self.stall_generations:  # (absent: a checkpoint of a fit made before the rule)
             out |= {"stall_generations": self.stall_generations,
                     "stall_rtol": self.stall_rtol}

@@ -1,0 +1,161 @@
+"""The built-in drives through a candidate's linearised closed loop: will its neck stay
+inside its joint limits? (issue 28, "stable by construction").
+
+A fitted candidate can be stable (every pole inside the unit circle) and still let the
+head drift under a sustained acceleration: a slow mode with a large gain (measured,
+``muscle_uneck_his`` seed 3 of the joint fit: 61 deg of lower-neck roll per m/s^2 of
+lateral acceleration at 0.01 Hz, against 6.5 for ``muscle_human``) takes the neck past
+its SDF limits on the double lane change, which the human points (small multisines) never
+show.  The linear loop predicts that in milliseconds: each built-in drive's T1
+acceleration (``hn_drake.vehicle.MANOEUVRES``, turned into T1's own frame by the
+vehicle's yaw), periodically extended with ``PAD_S`` of rest, through the loop's FRF
+from T1's acceleration to every neck angle (lines up to ``MAX_HZ``), added to the
+settled posture.  The fit (``human_fit.candidate_evaluation``) rejects a candidate whose
+predicted neck angle leaves its limits on any drive; the time-domain standard
+experiments (``standard_experiments``) remain the shipping test.
+
+What the prediction leaves out: the drive's yaw rotation of T1 (the head turns with the
+trunk; the linear loop is linearised upright and at rest) and the loop's nonlinearity at
+the drives' 0.1-0.5 g (``bench/drive_check.md`` compares the prediction with the
+simulated drives): where the neck nears its limits the linear deflection exceeds the
+simulated one by up to 1.5x, so the fit rejects only a prediction beyond
+``REJECT_RATIO`` of the room to the limit (a loop that drifts, not one that nears it).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+#: Rest appended to a drive before its periodic extension [s]: the slowest settled mode
+#: of the shipped loops has a 5.7 s time constant (the canals); 30 s is five of them.
+PAD_S = 30.0
+#: Highest line of the drive's spectrum used [Hz]: above it lies at most 5e-4 of the
+#: energy of a built-in drive's main T1 acceleration (measured: the double lane change's
+#: lateral; 1e-5 the stop-and-go's fore-aft).
+MAX_HZ = 3.0
+TICK_S = 0.01
+#: A candidate is rejected where a drive's predicted deflection from the settled posture
+#: exceeds this multiple of the room from that posture to the joint's SDF limit.
+#: Calibrated on ``bench/drive_check.md``: the linear deflection exceeds the simulated
+#: one by up to 1.53x near the limits (``muscle_human``'s stop-and-go lower pitch, 40 vs
+#: 26 deg), and the shipped configurations, all inside their limits in the simulation,
+#: predict at most 1.08x their room; ``muscle_uneck_his`` seed 3 of the joint fit, which
+#: leaves its limits on two drives in the simulation, predicts 2.5x (upper roll, double
+#: lane change) and 1.9x (upper pitch, stop-and-go).
+REJECT_RATIO = 1.5
+
+
+@functools.cache
+def drive_accelerations(name: str) -> np.ndarray:
+    """T1's (fore-aft, lateral) acceleration (n, 2) [m/s^2] in T1's own heading frame,
+    every 10 ms of the built-in drive ``name`` (``Scenario.vehicle(name)``'s T1 motion:
+    the world-frame acceleration turned by minus the trunk's yaw)."""
+    from hn_drake.scenario import Scenario
+
+    motion = Scenario.vehicle(name, config="passive").trunk.motion()
+    t = np.arange(0.0, motion.duration, TICK_S)
+    X = motion.sample(t)
+    a_w, yaw = X[:, 12:14], X[:, 5]
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * a_w[:, 0] + s * a_w[:, 1], -s * a_w[:, 0] + c * a_w[:, 1]], 1)
+
+
+@functools.cache
+def _common_length() -> int:
+    """Samples of the periodic extension shared by every drive: the longest plus PAD_S."""
+    return max(len(drive_accelerations(m)) for m in drive_names()) + int(round(PAD_S /
+                                                                                TICK_S))
+
+
+def drive_names() -> list[str]:
+    from hn_drake.vehicle import MANOEUVRES
+
+    return list(MANOEUVRES.names())
+
+
+#: Lines (log-spaced, lowest drive line to MAX_HZ) at which ``predicted_neck_angles``
+#: solves the loop's FRF, interpolated (real and imaginary parts, linear in log f) onto
+#: the drive's few hundred lines: the FRF is smooth there (its least damped mode has
+#: zeta >= 0.07 above 1 Hz, the slow modes are real); one solve a line is the check's
+#: cost (``exact=True``: every line solved; the two differ by < 0.5 deg, tested).
+GRID_LINES = 48
+
+
+def _frf(lin, axis: str, signals: tuple, f: np.ndarray, exact: bool) -> np.ndarray:
+    if exact or len(f) <= GRID_LINES:
+        return lin.frf(axis, list(signals), f, per="a")
+    g = np.geomspace(f[0], f[-1], GRID_LINES)
+    Hg = lin.frf(axis, list(signals), g, per="a")
+    x, xg = np.log(f), np.log(g)
+    return np.stack([np.interp(x, xg, Hg[:, i].real) + 1j * np.interp(x, xg, Hg[:, i].imag)
+                     for i in range(Hg.shape[1])], axis=1)
+
+
+def predicted_neck_angles(lin, name: str, exact: bool = False) -> np.ndarray:
+    """The neck angles (n, 5) [rad] (``NECK_JOINTS`` order) the linear loop ``lin``
+    predicts over the built-in drive ``name`` (module docstring): the settled posture
+    plus the response to the drive's fore-aft (direction "x") and lateral ("y")
+    acceleration, where ``lin`` has that direction."""
+    from hn_drake.neck_sets import NECK_JOINTS
+
+    acc = drive_accelerations(name)
+    n = _common_length()  # one set of lines for every drive: one solve a candidate
+    f = np.fft.rfftfreq(n, TICK_S)
+    keep = (f > 0) & (f <= MAX_HZ)
+    signals = [f"q_{j}" for j in NECK_JOINTS]
+    q0 = lin.signal_nominal[[lin.signal_index(s) for s in signals]]
+    dq = np.zeros((n, len(signals)))
+    for k, axis in enumerate(("x", "y")):
+        if axis not in lin.B or not np.any(acc[:, k]):
+            continue
+        A = np.fft.rfft(np.concatenate([acc[:, k], np.zeros(n - len(acc))]))
+        H = np.zeros((len(f), len(signals)), complex)
+        H[keep] = _frf(lin, axis, tuple(signals), f[keep], exact)
+        # the lowest line's FRF for the mean (a drive's mean acceleration is near 0)
+        H[0] = _frf(lin, axis, tuple(signals), f[1:2] / 100.0, True)[0].real
+        dq += np.fft.irfft(A[:, None] * H, n=n, axis=0)
+    return q0[None, :] + dq[:len(acc) + int(round(10.0 / TICK_S))]
+
+
+def drive_margins(lin, names=None) -> list[dict]:
+    """Per built-in drive: the predicted neck angles' smallest distance to their SDF
+    limits [rad] (negative: beyond), "within" (every joint inside), and the largest
+    deflection from the settled posture as a multiple of the room to the limit on that
+    side ("room_ratio", its joint)."""
+    from hn_drake.neck_sets import NECK_JOINTS
+
+    lo, hi = (np.asarray(v, float) for v in lin.info["neck_q_limits_rad"])
+    q0 = np.asarray(lin.info["neck_q_rad"], float)
+    out = []
+    for name in drive_names() if names is None else names:
+        q = predicted_neck_angles(lin, name)
+        margin = np.minimum(q - lo[None, :], hi[None, :] - q).min(axis=0)
+        with np.errstate(divide="ignore"):
+            ratio = np.maximum((q.max(0) - q0) / (hi - q0), (q0 - q.min(0)) / (q0 - lo))
+        j, k = int(np.argmin(margin)), int(np.argmax(ratio))
+        out.append({"drive": name, "margin_rad": float(margin[j]), "joint": NECK_JOINTS[j],
+                    "within": bool(margin[j] > 0.0), "room_ratio": float(ratio[k]),
+                    "room_joint": NECK_JOINTS[k]})
+    return out
+
+
+def loop_rejection(lin, flat: dict, unstable_radius: float, drive_check: bool = True) -> str:
+    """Why a fit rejects the candidate whose linear loop is ``lin`` ("" where it does
+    not): an unstable loop (spectral radius above ``unstable_radius``), or (with
+    ``drive_check``) a built-in drive whose predicted deflection exceeds REJECT_RATIO of
+    the room to a joint limit.  Writes the spectral radius and the largest room ratio
+    into ``flat`` (the candidate's record in the archive)."""
+    flat["spectral_radius"] = rho = float(lin.spectral_radius)
+    if rho > unstable_radius:
+        return f"unstable closed loop (spectral radius {rho:.6f})"
+    if not drive_check:
+        return ""
+    worst = max(drive_margins(lin), key=lambda m: m["room_ratio"])
+    flat["drive_room_ratio"] = worst["room_ratio"]
+    if worst["room_ratio"] > REJECT_RATIO:
+        return (f"drifts on the {worst['drive']}: the linear loop's {worst['room_joint']} "
+                f"deflection is {worst['room_ratio']:.2f} x its room to the joint limit "
+                f"(> {REJECT_RATIO}, hn_drake.analysis.drive_check)")
+    return ""

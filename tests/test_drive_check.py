@@ -1,0 +1,73 @@
+"""The built-in drives through the linearised loop (hn_drake.analysis.drive_check): the
+fit's check that a candidate does not drift out of its joint limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hn_drake import Scenario
+from hn_drake.analysis.drive_check import (
+    REJECT_RATIO,
+    drive_accelerations,
+    loop_rejection,
+    predicted_neck_angles,
+)
+from hn_drake.linear import input_direction, linearize
+from hn_drake.plant import PlantConfig
+
+AXES = {"x": input_direction("x"), "y": input_direction("y")}
+
+
+def test_drive_accelerations_are_in_the_trunks_heading_frame():
+    """The double lane change turns the car by 19 deg at constant speed: in T1's heading
+    frame its fore-aft acceleration is nearly nil (turned by the wrong sign, 0.97 m/s^2
+    of the world frame's would show as ~0.6 m/s^2); the stop-and-go is fore-aft alone."""
+    dlc = drive_accelerations("double_lane_change")
+    assert np.abs(dlc[:, 1]).max() > 4.0
+    assert np.abs(dlc[:, 0]).max() < 0.02 * np.abs(dlc[:, 1]).max()
+    sg = drive_accelerations("stop_and_go")
+    assert np.abs(sg[:, 0]).max() > 2.0 and np.abs(sg[:, 1]).max() == 0.0
+
+
+@pytest.fixture(scope="module")
+def muscle_loop():
+    return linearize(Scenario.lateral("muscle", duration=10.0), AXES)
+
+
+def test_the_predicted_drive_is_the_simulated_one(muscle_loop):
+    """``muscle`` on the single lane change (1.3 m/s^2, well inside the limits): the
+    linear loop's lower-neck roll over time is the simulation's to 3 % of its range
+    (measured 4.6 deg against 4.6), sign and timing included."""
+    from hn_drake.neck_sets import NECK_JOINTS
+    from hn_drake.simulate import simulate
+
+    i = NECK_JOINTS.index("lower_roll")
+    q_lin = predicted_neck_angles(muscle_loop, "single_lane_change")[:, i]
+    s = simulate(Scenario.vehicle("single_lane_change", config="muscle")).signals
+    q_sim = s["q_lower_roll"].to_numpy()
+    n = min(len(q_sim), len(q_lin))
+    span = np.ptp(q_sim)
+    assert np.degrees(span) > 5.0
+    assert np.max(np.abs(q_lin[:n] - q_sim[:n])) < 0.03 * span
+
+
+def test_a_drifting_loop_is_rejected_and_the_default_is_not(muscle_loop):
+    """The fit's check: ``muscle`` uses about half its room on the worst drive; a
+    passive neck with 0.4 of the paper's roll stiffness (still stable against gravity:
+    0.33 is not) has no controller to hold it and goes 3.0x its room on the double
+    lane change: rejected, and said why."""
+    from hn_drake.neck_sets import NECK_JOINTS
+
+    flat = {}
+    assert loop_rejection(muscle_loop, flat, 1.0 + 1e-6) == "", flat
+    assert 0.2 < flat["drive_room_ratio"] < 1.0
+    soft = PlantConfig(stiffness_nm_per_rad=[k * (0.4 if "roll" in j else 1.0) for j, k in
+                                             zip(NECK_JOINTS, PlantConfig().stiffness(),
+                                                 strict=True)])
+    lin = linearize(Scenario.lateral("passive", duration=10.0, plant=soft), AXES)
+    flat = {}
+    reason = loop_rejection(lin, flat, 1.0 + 1e-6)
+    assert flat["spectral_radius"] < 1.0 and flat["drive_room_ratio"] > 1.5 * REJECT_RATIO
+    assert reason.startswith("drifts on the") and "joint limit" in reason
+    assert loop_rejection(lin, {}, 1.0 + 1e-6, drive_check=False) == ""
