@@ -522,6 +522,7 @@ class FitRun:
                "objective_defaults": float(arch.iloc[0]["objective"]),
                "fevals": json.loads(best["fevals"]),
                "evaluator": self.spec.evaluator, "stability": stability,
+               "drive_check": self.spec.drive_check and self.spec.evaluator == "linear",
                "stop": (stop or {}) | {"stall_generations": self.stall_generations,
                                        "stall_rtol": self.stall_rtol}}
         if self.spec.evaluator != "time":  # what is shipped is checked in the time domain

@@ -84,7 +84,8 @@ def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
     previous = best.get("polish", {})  # the whole chain of earlier polishes
     names = list(best["parameters"])
     spec = FitSpec(config=best["config"], sets=list(best["sets"]),
-                   neck=any(n.startswith("neck_") for n in names), evaluator="linear")
+                   neck=any(n.startswith("neck_") for n in names), evaluator="linear",
+                   drive_check=bool(best.get("drive_check", False)))  # as the fit did
     if spec.names != names:
         raise InputError(f"{folder}: the fit's parameters {names} are not FitSpec's "
                          f"{spec.names} today")
