@@ -26,8 +26,10 @@ def standard_experiments(name: str, duration_s: float = 60.0,
     rho = linearize(Scenario.lateral(name, duration=10.0)).spectral_radius
     scenarios = {e: getattr(Scenario, e)(name, duration=duration_s) for e in EXPERIMENTS}
     scenarios["posture"] = Scenario.posture(name, duration=5.0)
-    for m in MANOEUVRES.names():
-        scenarios[m] = Scenario.vehicle(m, config=name)
+    drives = {m: Scenario.vehicle(m, config=name) for m in MANOEUVRES.names()}
+    # looking for the first failure: the drives first (where a fit's drift shows, in a
+    # fraction of the multisines' 4 x 60 s)
+    scenarios = {**drives, **scenarios} if stop_at_first_failure else {**scenarios, **drives}
     for label, sc in scenarios.items():
         res = simulate(sc)
         s = res.signals
