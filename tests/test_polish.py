@@ -99,3 +99,38 @@ def test_only_a_fit_that_runs_the_standard_experiments_is_shipped(tmp_path, monk
     none = hf.ship_best("muscle_human", dirs, out=tmp_path / "none")
     assert none["shipped"] is False and len(none["rejected_seeds"]) == 2
     assert not (tmp_path / "none").exists()
+
+
+def test_a_candidate_is_selected_within_a_tighter_drive_bound(tmp_path, monkeypatch):
+    """``select_within_drives``: the best archive candidate whose recorded drive room
+    ratio is within the bound (not the fit's best, which is outside it), its own
+    objective and a new time-domain check; no candidate within: one clear error; an
+    existing output folder is never written over."""
+    import json
+
+    import pandas as pd
+
+    import hn_drake.analysis.human_fit as hf
+    from hn_drake.analysis.shipping import select_within_drives
+    from hn_drake.errors import InputError
+
+    fit = tmp_path / "fit"
+    fit.mkdir()
+    names = ["wx1", "tx1"]
+    (fit / "best.json").write_text(json.dumps({
+        "config": "muscle", "sets": ["latec"], "parameters": {"wx1": 1.0, "tx1": 1.0},
+        "objective": 0.5, "fevals": {}, "polish": {"objective": 0.49}}))
+    rows = [(0, 0.5, 1.9, 1), (1, 0.7, 1.05, 1), (2, 0.6, 1.3, 1), (3, 0.1, 0.5, 0)]
+    pd.DataFrame([{"eval": e, "wx1": 2.0 + e, "tx1": 3.0, "objective": J, "ok": ok,
+                   "fevals": json.dumps({"drive_room_ratio": r}), "error": ""}
+                  for e, J, r, ok in rows]).to_csv(fit / "archive.csv", index=False)
+    monkeypatch.setattr(hf, "time_domain_check", lambda spec, p: {"objective": 0.71})
+    sel = select_within_drives(fit, 1.1, tmp_path / "sel")
+    assert sel["parameters"] == {"wx1": 3.0, "tx1": 3.0} and sel["objective"] == 0.7
+    assert sel["selection"]["drive_room_ratio"] == 1.05 and "polish" not in sel
+    assert json.loads((tmp_path / "sel" / "best.json").read_text())["objective"] == 0.7
+    assert list(sel["parameters"]) == names
+    with pytest.raises(InputError, match="no candidate"):
+        select_within_drives(fit, 0.9, tmp_path / "none")
+    with pytest.raises(FileExistsError):
+        select_within_drives(fit, 1.1, tmp_path / "sel")

@@ -20,6 +20,9 @@ the drives' 0.1-0.5 g (``bench/drive_check.md`` compares the prediction with the
 simulated drives): where the neck nears its limits the linear deflection exceeds the
 simulated one by up to 1.5x, so the fit rejects only a prediction beyond
 ``REJECT_RATIO`` of the room to the limit (a loop that drifts, not one that nears it).
+It is a screen, not the test: for ``muscle_uneck_his`` (its integrators, a 53 s mode)
+candidates predicted within their limits (ratio 0.98) still leave the upper pitch limit
+on the simulated stop-and-go (measured; ``shipping.select_within_drives``).
 """
 
 from __future__ import annotations

@@ -21,6 +21,7 @@ from hn_drake.analysis.human_fit import (
     evaluate,
     fitted_record,
 )
+from hn_drake.errors import InputError
 
 
 def ship_fitted(name: str, fit_dirs: list[str | Path], out: Path = FITTED_DIR,
@@ -79,6 +80,41 @@ def ship_best(name: str, fit_dirs: list[str | Path], out: Path = FITTED_DIR,
         (Path(out) / f"{name}.json").write_text(json.dumps(data, indent=2) + "\n")
         return data
     return {"name": name, "shipped": False, "rejected_seeds": rejected}
+
+
+def select_within_drives(folder: str | Path, max_room_ratio: float, out: str | Path) -> dict:
+    """A fit folder ``out`` holding the best candidate of ``folder``'s archive whose linear
+    drive room ratio (``drive_check.drive_margins``, recorded a candidate as
+    "drive_room_ratio") is at most ``max_room_ratio``, tighter than the fit's own check:
+    where the fit's best leaves its limits in the simulated drives, the next candidates
+    in objective order under a tighter bound.  Its best.json is the fit's with that
+    candidate's parameters, objective and Fevals, a new time-domain re-check, and
+    "selection" saying so.  The fit's own folder is not touched."""
+    from hn_drake.analysis.human_fit import time_domain_check
+
+    folder, out = Path(folder), Path(out)
+    best = json.loads((folder / "best.json").read_text())
+    arch = pd.read_csv(folder / "archive.csv", keep_default_na=False)
+    arch = arch[arch["ok"] == 1].copy()
+    arch["room"] = [json.loads(f).get("drive_room_ratio", np.inf) for f in arch["fevals"]]
+    within = arch[arch["room"] <= max_room_ratio]
+    if within.empty:
+        raise InputError(f"{folder}: no candidate with a drive room ratio <= {max_room_ratio}")
+    row = within.loc[within["objective"].idxmin()]
+    params = {n: float(row[n]) for n in best["parameters"]}
+    spec = FitSpec(config=best["config"], sets=list(best["sets"]),
+                   neck=any(n.startswith("neck_") for n in params), evaluator="linear")
+    sel = {k: v for k, v in best.items() if k != "polish"} | {
+        "parameters": params, "objective": float(row["objective"]),
+        "fevals": json.loads(row["fevals"]),
+        "time_domain_check": time_domain_check(spec, params),
+        "selection": {"from": folder.name, "eval": int(row["eval"]),
+                      "max_drive_room_ratio": max_room_ratio,
+                      "drive_room_ratio": float(row["room"]),
+                      "fit_best_objective": best["objective"]}}
+    out.mkdir(parents=True, exist_ok=False)  # never over a folder a user made
+    (out / "best.json").write_text(json.dumps(sel, indent=2) + "\n")
+    return sel
 
 
 def identifiability_record(record: dict) -> dict:
