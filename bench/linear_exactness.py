@@ -111,6 +111,20 @@ def part3(human_spec, rows: list, scale: float = 0.1, periods: int = 8) -> list:
     (time constants of 14-54 s, ``linear_poles.md``) have not settled in the 5 s the
     two-period experiment discards, the time domain's FRF carries the settling, which the
     steady-state linear FRF has not."""
+    bad = sorted({(r["configuration"], r["plane"]) for r in rows
+                  if r["rms_scale"] == scale and (r["max_abs_dlog10"] > 0.01
+                                                  or r["max_abs_dphase_deg"] > 1.0)})
+    out = []
+    for label, plane in bad:
+        out += long_rows(label, plane, human_spec, scale, periods)[0]
+    return out
+
+
+def long_rows(label: str, plane: str, human_spec, scale: float, periods: int, lin=None
+              ) -> tuple[list[dict], object]:
+    """The linear FRF against the time domain on ``label``'s ``plane`` at ``scale`` x the
+    plane's RMS with ``periods`` periods (all but the last discarded): a row per signal,
+    and the linear loop (``lin``, or made here about the settled posture)."""
     from hn_drake.analysis.linear_frf import (
         compare_frfs,
         linear_model_frfs,
@@ -119,30 +133,27 @@ def part3(human_spec, rows: list, scale: float = 0.1, periods: int = 8) -> list:
     )
     from hn_drake.linear import linearize
 
-    bad = sorted({(r["configuration"], r["plane"]) for r in rows
-                  if r["rms_scale"] == scale and (r["max_abs_dlog10"] > 0.01
-                                                  or r["max_abs_dphase_deg"] > 1.0)})
-    out = []
-    for label, plane in bad:
-        config = label.split(" ")[0]
-        sc0 = scenarios(config, human_spec, periods=periods)[plane]
-        sc0 = dataclasses.replace(sc0, trunk=dataclasses.replace(
-            sc0.trunk, multisine=dataclasses.replace(spec_for(plane, human_spec),
-                                                     seed=sc0.trunk.multisine.seed)))
-        sc = with_rms(sc0, sc0.trunk.multisine.rms * scale)
-        sigs = PLANES[plane][1]
-        lin = linearize(sc)
-        d = compare_frfs(linear_model_frfs(sc, sigs, lin=lin),
-                         time_frf(sc, sigs, transient_periods=periods - 1))
-        for sig, g in d.groupby("signal", sort=False):
-            out.append({"configuration": label, "plane": plane, "signal": sig,
-                        "rms_scale": scale, "periods": periods,
-                        "max_abs_dlog10": float(g["dlog10_gain"].abs().max()),
-                        "max_abs_dphase_deg": float(g["dphase_deg"].abs().max()),
-                        "start": lin.info["start"], "chord": lin.info["chord"],
-                        "neck_q_rad": lin.info["neck_q_rad"]})
-            print(out[-1], flush=True)
-    return out
+    sc0 = scenarios(label.split(" ")[0], human_spec, periods=periods)[plane]
+    sc0 = dataclasses.replace(sc0, trunk=dataclasses.replace(
+        sc0.trunk, multisine=dataclasses.replace(spec_for(plane, human_spec),
+                                                 seed=sc0.trunk.multisine.seed)))
+    sc = with_rms(sc0, sc0.trunk.multisine.rms * scale)
+    sigs = PLANES[plane][1]
+    lin = lin or linearize(sc)
+    t0 = time.perf_counter()
+    d = compare_frfs(linear_model_frfs(sc, sigs, lin=lin),
+                     time_frf(sc, sigs, transient_periods=periods - 1))
+    rows = []
+    for sig, g in d.groupby("signal", sort=False):
+        rows.append({"configuration": label, "plane": plane, "signal": sig,
+                     "rms_scale": scale, "periods": periods,
+                     "max_abs_dlog10": float(g["dlog10_gain"].abs().max()),
+                     "max_abs_dphase_deg": float(g["dphase_deg"].abs().max()),
+                     "start": lin.info["start"], "chord": lin.info["chord"],
+                     "neck_q_rad": lin.info["neck_q_rad"],
+                     "wall_s": time.perf_counter() - t0})
+        print(rows[-1], flush=True)
+    return rows, lin
 
 
 def part2(human_spec, factors=(1, 2, 4, 8, 12, 16, 20, 24, 32)) -> list:

@@ -19,11 +19,9 @@ RMS in ``linear_exactness.md``, at the default RMS with eight periods (``--scale
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import itertools
 import json
 import sys
-import time
 from pathlib import Path
 
 HERE = Path(__file__).parent
@@ -35,30 +33,13 @@ CASES = "muscle_human:pitch,muscle_uneck_his:fore_aft"
 
 def run(cases: list[tuple[str, str]], scales, periods) -> list[dict]:
     from hn_drake.analysis.human_fit import HUMAN_SPEC
-    from hn_drake.analysis.linear_frf import compare_frfs, linear_model_frfs, time_frf, with_rms
-    from hn_drake.linear import linearize
 
     rows = []
     for (config, plane), n in itertools.product(cases, periods):
-        sc0 = LE.scenarios(config, HUMAN_SPEC, periods=n)[plane]
-        sc0 = dataclasses.replace(sc0, trunk=dataclasses.replace(
-            sc0.trunk, multisine=dataclasses.replace(LE.spec_for(plane, HUMAN_SPEC),
-                                                     seed=sc0.trunk.multisine.seed)))
-        lin = None
+        lin = None  # one linear loop for every scale (it does not depend on the RMS)
         for k in scales:
-            t0 = time.perf_counter()
-            sc = with_rms(sc0, sc0.trunk.multisine.rms * k)
-            lin = lin or linearize(sc)
-            sigs = LE.PLANES[plane][1]
-            d = compare_frfs(linear_model_frfs(sc, sigs, lin=lin),
-                             time_frf(sc, sigs, transient_periods=n - 1))
-            for sig, g in d.groupby("signal", sort=False):
-                rows.append({"configuration": config, "plane": plane, "signal": sig,
-                             "rms_scale": k, "periods": n,
-                             "max_abs_dlog10": float(g["dlog10_gain"].abs().max()),
-                             "max_abs_dphase_deg": float(g["dphase_deg"].abs().max()),
-                             "wall_s": time.perf_counter() - t0})
-                print(rows[-1], flush=True)
+            more, lin = LE.long_rows(config, plane, HUMAN_SPEC, k, n, lin)
+            rows += more
     return rows
 
 
