@@ -129,7 +129,7 @@ class LinearLoop:
     controller: object = None
     _keep: np.ndarray | None = None
     _solver: FrequencySolver | None = None
-    _responses: dict = field(default_factory=dict)
+    _transfers: dict = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -210,18 +210,18 @@ class LinearLoop:
         ``freq_hz`` f: every direction's input columns in one factorisation a line (a fit
         asks the same lines for its FRFs and its regime check, of every axis)."""
         key = f.tobytes()
-        if key not in self._responses:
+        if key not in self._transfers:
             keep = self.steady_states()
             if self._solver is None:
                 self._solver = FrequencySolver(self.A[np.ix_(keep, keep)])
             names = list(self.B)
             R = np.hstack([self.B[d][keep] for d in names])
             W = self._solver.solve_columns(np.exp(2j * np.pi * f * TICK_S), R)
-            if len(self._responses) > 16:
-                self._responses.clear()
+            if len(self._transfers) > 16:
+                self._transfers.clear()
             k = np.cumsum([0] + [self.B[d].shape[1] for d in names])
-            self._responses[key] = {d: W[:, :, k[i]:k[i + 1]] for i, d in enumerate(names)}
-        return self._responses[key]
+            self._transfers[key] = {d: W[:, :, k[i]:k[i + 1]] for i, d in enumerate(names)}
+        return self._transfers[key]
 
     def feedthrough(self, direction: str, u) -> np.ndarray:
         """D_raw u (n_f, n_raw): the raw ports' direct response to the input ``u``."""

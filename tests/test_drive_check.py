@@ -10,6 +10,7 @@ from hn_drake import Scenario
 from hn_drake.analysis.drive_check import (
     REJECT_RATIO,
     drive_accelerations,
+    drive_names,
     loop_rejection,
     predicted_neck_angles,
 )
@@ -50,6 +51,16 @@ def test_the_predicted_drive_is_the_simulated_one(muscle_loop):
     span = np.ptp(q_sim)
     assert np.degrees(span) > 5.0
     assert np.max(np.abs(q_lin[:n] - q_sim[:n])) < 0.03 * span
+
+
+def test_the_interpolated_frf_gives_the_drives_of_every_line_solved(muscle_loop):
+    """The check solves the loop at GRID_LINES lines and interpolates onto the drives'
+    few hundred: every drive's neck angles within 0.5 deg of solving every line
+    (measured <= 0.36 deg on the shipped configurations)."""
+    for name in drive_names():
+        exact = predicted_neck_angles(muscle_loop, name, exact=True)
+        fast = predicted_neck_angles(muscle_loop, name)
+        assert np.degrees(np.max(np.abs(exact - fast))) < 0.5, name
 
 
 def test_a_drifting_loop_is_rejected_and_the_default_is_not(muscle_loop):

@@ -11,8 +11,9 @@ acceleration (``hn_drake.vehicle.MANOEUVRES``, turned into T1's own frame by the
 vehicle's yaw), periodically extended with ``PAD_S`` of rest, through the loop's FRF
 from T1's acceleration to every neck angle (lines up to ``MAX_HZ``), added to the
 settled posture.  The fit (``human_fit.candidate_evaluation``) rejects a candidate whose
-predicted neck angle leaves its limits on any drive; the time-domain standard
-experiments (``standard_experiments``) remain the shipping test.
+predicted deflection on any drive exceeds ``REJECT_RATIO`` of its room to a joint limit
+(below); the time-domain standard experiments (``standard_experiments``) remain the
+shipping test.
 
 What the prediction leaves out: the drive's yaw rotation of T1 (the head turns with the
 trunk; the linear loop is linearised upright and at rest) and the loop's nonlinearity at
@@ -31,6 +32,8 @@ import functools
 
 import numpy as np
 
+from hn_drake.linear_model import TICK_S
+
 #: Rest appended to a drive before its periodic extension [s]: the slowest settled mode
 #: of the shipped loops has a 5.7 s time constant (the canals); 30 s is five of them.
 PAD_S = 30.0
@@ -38,7 +41,6 @@ PAD_S = 30.0
 #: energy of a built-in drive's main T1 acceleration (measured: the double lane change's
 #: lateral; 1e-5 the stop-and-go's fore-aft).
 MAX_HZ = 3.0
-TICK_S = 0.01
 #: A candidate is rejected where a drive's predicted deflection from the settled posture
 #: exceeds this multiple of the room from that posture to the joint's SDF limit.
 #: Calibrated on ``bench/drive_check.md``: the linear deflection exceeds the simulated
@@ -96,29 +98,47 @@ def _frf(lin, axis: str, signals: tuple, f: np.ndarray, exact: bool) -> np.ndarr
                      for i in range(Hg.shape[1])], axis=1)
 
 
-def predicted_neck_angles(lin, name: str, exact: bool = False) -> np.ndarray:
+def neck_frfs(lin, exact: bool = False) -> dict[str, np.ndarray]:
+    """{axis: FRF (n_f, 5) from T1's acceleration along "x" / "y" to the neck angles
+    (``NECK_JOINTS`` order) at the drives' lines (``_common_length``; 0 above MAX_HZ, the
+    lowest line's real value at f = 0)}, for the axes ``lin`` has: one set for every
+    drive."""
+    from hn_drake.neck_sets import NECK_JOINTS
+
+    f = np.fft.rfftfreq(_common_length(), TICK_S)
+    keep = (f > 0) & (f <= MAX_HZ)
+    signals = tuple(f"q_{j}" for j in NECK_JOINTS)
+    out = {}
+    for axis in ("x", "y"):
+        if axis not in lin.B:
+            continue
+        H = np.zeros((len(f), len(signals)), complex)
+        H[keep] = _frf(lin, axis, signals, f[keep], exact)
+        # the lowest line's FRF for the mean (a drive's mean acceleration is near 0)
+        H[0] = _frf(lin, axis, signals, f[1:2] / 100.0, True)[0].real
+        out[axis] = H
+    return out
+
+
+def predicted_neck_angles(lin, name: str, exact: bool = False,
+                          frfs: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """The neck angles (n, 5) [rad] (``NECK_JOINTS`` order) the linear loop ``lin``
     predicts over the built-in drive ``name`` (module docstring): the settled posture
     plus the response to the drive's fore-aft (direction "x") and lateral ("y")
-    acceleration, where ``lin`` has that direction."""
+    acceleration, where ``lin`` has that direction (``frfs``: ``neck_frfs(lin, exact)``
+    if the caller has them)."""
     from hn_drake.neck_sets import NECK_JOINTS
 
     acc = drive_accelerations(name)
     n = _common_length()  # one set of lines for every drive: one solve a candidate
-    f = np.fft.rfftfreq(n, TICK_S)
-    keep = (f > 0) & (f <= MAX_HZ)
-    signals = [f"q_{j}" for j in NECK_JOINTS]
-    q0 = lin.signal_nominal[[lin.signal_index(s) for s in signals]]
-    dq = np.zeros((n, len(signals)))
+    frfs = neck_frfs(lin, exact) if frfs is None else frfs
+    q0 = lin.signal_nominal[[lin.signal_index(f"q_{j}") for j in NECK_JOINTS]]
+    dq = np.zeros((n, len(NECK_JOINTS)))
     for k, axis in enumerate(("x", "y")):
-        if axis not in lin.B or not np.any(acc[:, k]):
+        if axis not in frfs or not np.any(acc[:, k]):
             continue
         A = np.fft.rfft(np.concatenate([acc[:, k], np.zeros(n - len(acc))]))
-        H = np.zeros((len(f), len(signals)), complex)
-        H[keep] = _frf(lin, axis, tuple(signals), f[keep], exact)
-        # the lowest line's FRF for the mean (a drive's mean acceleration is near 0)
-        H[0] = _frf(lin, axis, tuple(signals), f[1:2] / 100.0, True)[0].real
-        dq += np.fft.irfft(A[:, None] * H, n=n, axis=0)
+        dq += np.fft.irfft(A[:, None] * frfs[axis], n=n, axis=0)
     return q0[None, :] + dq[:len(acc) + int(round(10.0 / TICK_S))]
 
 
@@ -131,9 +151,10 @@ def drive_margins(lin, names=None) -> list[dict]:
 
     lo, hi = (np.asarray(v, float) for v in lin.info["neck_q_limits_rad"])
     q0 = np.asarray(lin.info["neck_q_rad"], float)
+    frfs = neck_frfs(lin)
     out = []
     for name in drive_names() if names is None else names:
-        q = predicted_neck_angles(lin, name)
+        q = predicted_neck_angles(lin, name, frfs=frfs)
         margin = np.minimum(q - lo[None, :], hi[None, :] - q).min(axis=0)
         with np.errstate(divide="ignore"):
             ratio = np.maximum((q.max(0) - q0) / (hi - q0), (q0 - q.min(0)) / (q0 - lo))
