@@ -68,6 +68,11 @@ def parser() -> ArgumentParser:
                          "on a built-in drive (hn_drake.analysis.drive_check; the linear "
                          "evaluator's check, on by default; a fit made before it resumes "
                          "either way)")
+    ap.add_argument("--drive-room-ratio", type=positive_float, default=None,
+                    help="reject a candidate whose predicted deflection on a drive exceeds "
+                         "this multiple of its room to a joint limit (default "
+                         "hn_drake.analysis.drive_check.REJECT_RATIO, a screen for drift; "
+                         "1.0: within the limits as the linear loop predicts them)")
     ap.add_argument("--workers", type=positive_int, default=1, help="local processes")
     ap.add_argument("--dask", default=None, help="Dask scheduler address (tcp://host:port)")
     ap.add_argument("--resume", action="store_true",
@@ -95,7 +100,9 @@ def _run(args) -> int:
     spec = FitSpec(config=config, sets=[s.strip() for s in args.data.split(",")],
                    mode=args.mode, neck=args.fit_neck,
                    neck_set=args.neck, evaluator=args.evaluator,
-                   drive_check=not args.no_drive_check)  # checked before writing
+                   drive_check=not args.no_drive_check,  # checked before writing
+                   **({} if args.drive_room_ratio is None
+                      else {"drive_room_ratio": args.drive_room_ratio}))
     run = FitRun(spec, args.out, budget=args.budget, popsize=args.popsize,
                  sigma0=args.sigma0, seed=args.seed,
                  stall_generations=args.stall_generations, stall_rtol=args.stall_rtol)

@@ -1,6 +1,13 @@
 """Sourced rules for the passive-neck parameters that the human data do not inform.
 
-Two rules and the ranges a fit may search:
+Rules and the ranges a fit may search:
+
+0. **Yaw from the human's passive yaw resonance** (``YAW_PASSIVE``, the default
+   ``YAW_SOURCE``): the yaw joint's stiffness and damping that give the model's head
+   Peng et al. 1996's passive peak (5.2 dB at 2.1 Hz) on its own yaw inertia.  It replaced
+   rule 1 as the default in round 9: rule 1 put ``muscle_human``'s yaw resonance at 4.65
+   Hz (6.3 dB) and ``muscle_uneck_his_human``'s at 11.6 Hz, where the human's passive neck
+   resonates near 2 Hz; rule 1 stays an option (``YAW_SOURCES``).
 
 1. **Yaw from roll** (``yaw_from_roll``, ``rule_plant``).  The human FRF sets fit the roll
    and pitch planes only (``hn_drake.analysis.human_fit``); the yaw joint kept the "paper"
@@ -30,6 +37,7 @@ Units: stiffness N m/rad, damping N m s/rad, angles rad unless a name says deg.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -112,6 +120,148 @@ class YawRule:
 
 
 YAW_RULE = YawRule()
+
+# ---------------------------------------------------------------------------------------
+# The yaw joint from the human's passive yaw resonance (the default since round 9)
+# ---------------------------------------------------------------------------------------
+
+#: Peng, Hain & Peterson 1996, Biol Cybern 75:309-319: the head-neck's passive mechanics in
+#: yaw (their homeomorphic model without the reflexes, its parameters from anthropometric
+#: and biomechanical studies) give head-in-space per trunk rotation a resonant peak of
+#: 5.2 dB at 2.1 Hz.
+PENG_1996_PASSIVE_PEAK_HZ = 2.1
+PENG_1996_PASSIVE_PEAK_DB = 5.2
+
+
+def transmissibility(r: float | np.ndarray, zeta: float) -> np.ndarray:
+    """|head-in-space / trunk| of a base-driven mass-spring-damper at frequency ratio
+    r = f / f_n: sqrt((1 + (2 zeta r)^2) / ((1 - r^2)^2 + (2 zeta r)^2))."""
+    r = np.asarray(r, float)
+    d = (2.0 * zeta * r) ** 2
+    return np.sqrt((1.0 + d) / ((1.0 - r * r) ** 2 + d))
+
+
+def transmissibility_peak_ratio(zeta: float) -> float:
+    """The frequency ratio r = f_peak / f_n of ``transmissibility``'s maximum:
+    r^2 = (sqrt(1 + 8 zeta^2) - 1) / (4 zeta^2) (d|T|^2/dr = 0; below 1: a damper passes
+    force to the head above f_n)."""
+    z2 = zeta * zeta
+    return math.sqrt((math.sqrt(1.0 + 8.0 * z2) - 1.0) / (4.0 * z2))
+
+
+@functools.cache
+def _damping_ratio_for_peak(peak_db: float) -> float:
+    from scipy.optimize import brentq
+
+    target = 10.0 ** (peak_db / 20.0)
+    peak = lambda z: float(transmissibility(transmissibility_peak_ratio(z), z))  # noqa: E731
+    return float(brentq(lambda z: peak(z) - target, 1e-3, 2.0, xtol=1e-12))
+
+
+@dataclass(frozen=True)
+class YawPassive:
+    """The yaw joint's stiffness and damping that give the model's head the human's
+    passive yaw resonance (Peng et al. 1996: ``peak_hz``, ``peak_db``).
+
+    The joint with the others held is a base-driven mass-spring-damper on the head's yaw
+    inertia I (the plant's mass matrix at the paper posture, ``yaw_inertia_kg_m2``): the
+    damping ratio is the one whose transmissibility peak is ``peak_db`` high, the natural
+    frequency f_n = peak_hz / r_peak(zeta), k = I (2 pi f_n)^2, c = 2 zeta sqrt(k I).  No
+    yaw data enter: the resonance is a source's number for the passive neck, as the pitch
+    ranges are (the closed-loop yaw facts, with the reflexes, stay for validation:
+    ``hn_drake.analysis.yaw``).  Assumptions: the coupling of the yaw joint to the others
+    is left out (measured on the plant: the passive peak of the whole neck lies within
+    ``tests/test_neck_rules.py``'s tolerance of the held-joint one), and the model's one
+    yaw joint carries the whole neck's axial compliance (the lower neck's yaw is locked).
+    """
+
+    peak_hz: float = PENG_1996_PASSIVE_PEAK_HZ
+    peak_db: float = PENG_1996_PASSIVE_PEAK_DB
+    yaw_joint: str = "upper_yaw"
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta with max_r |T(r, zeta)| = 10^(peak_db / 20): 0.343 for 5.2 dB."""
+        return _damping_ratio_for_peak(self.peak_db)
+
+    @property
+    def natural_frequency_hz(self) -> float:
+        """f_n = peak_hz / r_peak(zeta): 2.30 Hz for 2.1 Hz, 5.2 dB."""
+        return self.peak_hz / transmissibility_peak_ratio(self.damping_ratio)
+
+    #: The yaw joint's own damping ratio and natural frequency [Hz] (held-joint terms)
+    #: that give the whole passive plant (the "paper" neck, every joint free) that peak:
+    #: its coupling to the other joints (the yaw axis tilted with the head's 16 deg of
+    #: pitch, the mass matrix's roll-yaw entry) takes 1.1 dB off the held-joint peak
+    #: (measured: 4.14 dB at 2.13 Hz with ``damping_ratio``, ``natural_frequency_hz``).
+    #: Calibrated by ``calibrate_yaw_passive()`` (its result, rounded to 4 digits; the
+    #: plant's peak is then within 0.02 Hz and 0.05 dB of Peng's, tests/test_neck_rules.py).
+    joint_damping_ratio: float = 0.2795
+    joint_natural_frequency_hz: float = 2.176
+
+    def joint(self, inertia_kg_m2: float, zeta: float | None = None,
+              f_n_hz: float | None = None) -> tuple[float, float]:
+        """(stiffness [N m/rad], damping [N m s/rad]) of the yaw joint on a head of yaw
+        inertia ``inertia_kg_m2`` (default: the calibrated joint terms)."""
+        zeta = self.joint_damping_ratio if zeta is None else zeta
+        f_n = self.joint_natural_frequency_hz if f_n_hz is None else f_n_hz
+        w = 2.0 * math.pi * f_n
+        k = inertia_kg_m2 * w * w
+        return k, 2.0 * zeta * math.sqrt(k * inertia_kg_m2)
+
+
+YAW_PASSIVE = YawPassive()
+
+
+def passive_yaw_peak(plant: PlantConfig, f_lo_hz: float = 0.5, f_hi_hz: float = 8.0,
+                     lines: int = 300) -> tuple[float, float]:
+    """(frequency [Hz], height [dB]) of the passive head-in-space yaw peak of ``plant``
+    (the "passive" configuration, every joint free): the linearised loop's head_wz / t1_wz
+    on ``lines`` log-spaced lines, refined by a parabola in (log f, dB)."""
+    from hn_drake.linear import input_direction, linearize
+    from hn_drake.scenario import Scenario
+
+    f = np.geomspace(f_lo_hz, f_hi_hz, lines)
+    lin = linearize(Scenario.yaw("passive", duration=10.0, plant=plant),
+                    {"yaw": input_direction("yaw")})
+    H = lin.frf("yaw", ["head_wz", "t1_wz"], f)
+    db = 20.0 * np.log10(np.abs(H[:, 0] / H[:, 1]))
+    i = int(np.argmax(db))
+    if i in (0, len(f) - 1):
+        raise ValueError(f"the passive yaw peak lies outside {f_lo_hz}-{f_hi_hz} Hz")
+    a, b, c = np.polyfit(np.log10(f[i - 1:i + 2]), db[i - 1:i + 2], 2)
+    x = -b / (2.0 * a)
+    return float(10.0 ** x), float(c - b * b / (4.0 * a))
+
+
+def calibrate_yaw_passive(plant: PlantConfig | None = None,
+                          target: YawPassive = YAW_PASSIVE) -> tuple[float, float]:
+    """The yaw joint's (damping ratio, natural frequency [Hz]) that put ``plant``'s (default
+    the "paper" neck's) passive yaw peak at ``target.peak_hz`` and ``peak_db``: a Newton
+    solve from the held-joint terms (a few linearisations, ~10 s)."""
+    from scipy.optimize import least_squares
+
+    plant = PlantConfig() if plant is None else plant
+    inertia = yaw_inertia_kg_m2(plant)
+    j = _J[target.yaw_joint]
+
+    def residual(x):
+        k, c = target.joint(inertia, x[0], x[1])
+        kk, cc = list(plant.stiffness()), list(plant.damping())
+        kk[j], cc[j] = k, c
+        hz, db = passive_yaw_peak(dataclasses.replace(
+            plant, stiffness_nm_per_rad=kk, damping_nms_per_rad=cc))
+        return [np.log(hz / target.peak_hz) * 20.0, db - target.peak_db]
+
+    res = least_squares(residual, [target.damping_ratio, target.natural_frequency_hz],
+                        bounds=([0.01, 0.5], [1.5, 10.0]), xtol=1e-10, ftol=1e-10)
+    return float(res.x[0]), float(res.x[1])
+
+#: How a fitted neck's yaw joint is set (``hn_drake.analysis.fit_neck.neck_record``):
+#: "passive_resonance" (``YAW_PASSIVE``, the default) or "roll_ratio" (``YAW_RULE``, the
+#: rule of rounds 6-8: a fit recorded without a "yaw_source" used it).
+YAW_SOURCES: tuple[str, ...] = ("passive_resonance", "roll_ratio")
+YAW_SOURCE = "passive_resonance"
 
 
 def yaw_from_roll(stiffness_nm_per_rad: Sequence[float], damping_nms_per_rad: Sequence[float],

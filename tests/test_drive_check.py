@@ -3,6 +3,8 @@ fit's check that a candidate does not drift out of its joint limits."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -10,9 +12,11 @@ from hn_drake import Scenario
 from hn_drake.analysis.drive_check import (
     REJECT_RATIO,
     drive_accelerations,
+    drive_margins,
     drive_names,
     loop_rejection,
     predicted_neck_angles,
+    start_posture_rad,
 )
 from hn_drake.linear import input_direction, linearize
 from hn_drake.plant import PlantConfig
@@ -82,3 +86,58 @@ def test_a_drifting_loop_is_rejected_and_the_default_is_not(muscle_loop):
     assert flat["spectral_radius"] < 1.0 and flat["drive_room_ratio"] > 1.5 * REJECT_RATIO
     assert reason.startswith("drifts on the") and "joint limit" in reason
     assert loop_rejection(lin, {}, 1.0 + 1e-6, drive_check=False) == ""
+
+
+def test_a_drive_starts_where_the_check_says(muscle_loop):
+    """The start baseline is the posture a built-in drive's simulation starts from
+    (``Scenario.vehicle``'s passive equilibrium), to 1e-9 rad."""
+    from hn_drake.neck_sets import NECK_JOINTS
+    from hn_drake.simulate import simulate
+
+    q0 = start_posture_rad(muscle_loop)
+    sc = Scenario.vehicle("stop_and_go", config="muscle")
+    assert np.allclose(q0, sc.plant.q_initial_rad, atol=1e-9)
+    s = simulate(dataclasses.replace(sc, duration=0.05)).signals
+    first = s[[f"q_{j}" for j in NECK_JOINTS]].to_numpy()[0]
+    assert np.allclose(first, q0, atol=1e-6)
+
+
+def test_a_slow_mode_shifts_the_drive_by_the_start_posture():
+    """``muscle_uneck_his`` (its head-in-space integrators, a ~53 s mode) settles its upper
+    pitch at 7.7 deg where a drive starts it at 11.9: over the stop-and-go the simulated
+    upper pitch is the linear response from the start posture (within 1 deg; measured 0.5
+    on ``muscle_uneck_his_human``), 3+ deg off the one from the settled posture; the
+    check takes its worst room ratio from the start, where the settled one alone would
+    have missed that it reaches its limit sooner."""
+    from hn_drake.neck_sets import NECK_JOINTS
+    from hn_drake.simulate import simulate
+
+    lin = linearize(Scenario.lateral("muscle_uneck_his", duration=10.0), AXES)
+    j = NECK_JOINTS.index("upper_pitch")
+    start = start_posture_rad(lin)
+    assert np.degrees(start[j] - lin.info["neck_q_rad"][j]) > 3.0
+    q_start = predicted_neck_angles(lin, "stop_and_go", baseline_rad=start)[:, j]
+    q_settled = predicted_neck_angles(lin, "stop_and_go")[:, j]
+    q_sim = simulate(Scenario.vehicle("stop_and_go", config="muscle_uneck_his")
+                     ).signals["q_upper_pitch"].to_numpy()
+    n = min(len(q_sim), len(q_start))
+    assert np.degrees(np.max(np.abs(q_sim[:n] - q_start[:n]))) < 1.0
+    assert np.degrees(np.max(np.abs(q_sim[:n] - q_settled[:n]))) > 3.0
+    # the upper pitch's share of its room toward the limit (+20 deg): larger from the start
+    hi = lin.info["neck_q_limits_rad"][1][j]
+    settled = lin.info["neck_q_rad"][j]
+    from_start = (q_start.max() - start[j]) / (hi - start[j])
+    from_settled = (q_settled.max() - settled) / (hi - settled)
+    assert from_start > 1.2 * from_settled
+    sg, = drive_margins(lin, ["stop_and_go"])
+    assert sg["room_ratio"] >= from_start - 1e-12
+
+
+def test_a_tighter_room_ratio_rejects_what_the_default_keeps(muscle_loop):
+    """``FitSpec.drive_room_ratio``: ``muscle``'s worst drive uses about half its room, kept
+    at the default, rejected at 0.1 (the reason names the bound)."""
+    flat = {}
+    assert loop_rejection(muscle_loop, flat, 1.0 + 1e-6) == ""
+    reason = loop_rejection(muscle_loop, {}, 1.0 + 1e-6, reject_ratio=0.1)
+    assert reason.startswith("drifts on the") and "> 0.1" in reason
+    assert 0.1 < flat["drive_room_ratio"] < REJECT_RATIO

@@ -31,12 +31,12 @@ def test_neck_parameters_set_their_own_joints_only():
     pitch = [NECK_JOINTS.index("lower_pitch"), NECK_JOINTS.index("upper_pitch")]
     assert np.array_equal(c[pitch], c0[pitch])  # pitch untouched
     assert np.array_equal(k[pitch], k0[pitch])
-    # one neck: the yaw joint follows the upper roll by the sourced ratio (neck_rules)
-    from hn_drake.neck_rules import YAW_RULE
+    # one neck: the yaw joint from the human's passive yaw resonance (neck_rules)
+    from hn_drake.neck_rules import YAW_PASSIVE, yaw_inertia_kg_m2
 
-    yaw, up = NECK_JOINTS.index("upper_yaw"), NECK_JOINTS.index("upper_roll")
-    assert c[yaw] == pytest.approx(YAW_RULE.ratio * c[up])
-    assert k[yaw] == pytest.approx(YAW_RULE.ratio * k[up])
+    yaw = NECK_JOINTS.index("upper_yaw")
+    k_yaw, c_yaw = YAW_PASSIVE.joint(yaw_inertia_kg_m2(base))
+    assert k[yaw] == pytest.approx(k_yaw, rel=1e-6) and c[yaw] == pytest.approx(c_yaw, rel=1e-6)
     # the shipped form of the same values gives the same neck
     fitted = fitted_neck_set("candidate", neck_record(neck))
     assert fitted.stiffness_nm_per_rad == tuple(k) and fitted.damping_nms_per_rad == tuple(c)
@@ -151,7 +151,7 @@ def test_shipped_fitted_necks_are_the_fits():
     the paper's unless the record holds the rest angles that keep the posture
     (tests/test_shipped.py checks that posture)."""
     from hn_drake.fitted import fitted_necks
-    from hn_drake.neck_rules import YAW_RULE
+    from hn_drake.neck_rules import YAW_PASSIVE, YAW_RULE, yaw_inertia_kg_m2
     from hn_drake.plant import neck_parameter_set
     from hn_drake.scenario import Scenario
 
@@ -170,7 +170,12 @@ def test_shipped_fitted_necks_are_the_fits():
         for joint, v in rec.get("q_rest_rad", {}).items():
             assert plant.q_rest_rad[NECK_JOINTS.index(joint)] == v
         up, yaw = NECK_JOINTS.index("upper_roll"), NECK_JOINTS.index("upper_yaw")
-        assert k[yaw] == pytest.approx(YAW_RULE.ratio * k[up], rel=1e-12)
+        if "YAW_PASSIVE" in rec.get("rule", ""):  # the record's own yaw source
+            k_yaw, c_yaw = YAW_PASSIVE.joint(yaw_inertia_kg_m2(PlantConfig()))
+            assert k[yaw] == pytest.approx(k_yaw, rel=1e-9)
+            assert c[yaw] == pytest.approx(c_yaw, rel=1e-9)
+        else:
+            assert k[yaw] == pytest.approx(YAW_RULE.ratio * k[up], rel=1e-12)
         for joint in ("lower_pitch", "upper_pitch"):
             i = NECK_JOINTS.index(joint)
             assert k[i] == paper.stiffness_nm_per_rad[i] or joint in rec.get("q_rest_rad", {})
@@ -242,3 +247,53 @@ def test_a_resumed_fit_may_raise_its_budget_and_keeps_the_earlier_result(tmp_pat
     assert once["objective"] == more["objective"]
     with pytest.raises(Exception, match="other settings"):
         FitRun(spec, tmp_path / "f", budget=16, popsize=6, seed=3).run(resume=True)
+
+
+def _best(yaw_source=None, **kw) -> dict:
+    """A minimal best.json of a neck fit (the keys ``fitted_record`` reads)."""
+    b = {"config": "muscle", "sets": ["latec"], "algorithm": "CMA-ES", "seed": 1,
+         "budget_evals": 10, "popsize": 4, "sigma0_decades": 0.3, "evaluations": 10,
+         "wall_s": 1.0, "mode": "fast", "experiment": {}, "bounds": {}, "defaults": {},
+         "objective": 1.0, "objective_defaults": 2.0, "fevals": {},
+         "parameters": {"tx1": 5.0, "neck_k_upper_roll": 20.0}} | kw
+    return b if yaw_source is None else b | {"yaw_source": yaw_source}
+
+
+def test_a_shipped_record_has_the_yaw_its_fit_had():
+    """A fit recorded before the yaw-source choice set its yaw by the roll ratio, and its
+    record keeps that (shipping it today must not run it on another neck than it was
+    fitted on); a new fit's record says passive_resonance; two fits of one record with
+    different sources are refused."""
+    from hn_drake.analysis.human_fit import fitted_record
+    from hn_drake.errors import InputError
+    from hn_drake.neck_rules import YAW_PASSIVE, YAW_RULE, yaw_inertia_kg_m2
+
+    old = fitted_record("x", "muscle", [_best()])["neck"]
+    assert old["stiffness_nm_per_rad"]["upper_yaw"] == pytest.approx(YAW_RULE.ratio * 20.0)
+    new = fitted_record("x", "muscle", [_best("passive_resonance")])["neck"]
+    k_yaw, _ = YAW_PASSIVE.joint(yaw_inertia_kg_m2(PlantConfig()))
+    assert new["stiffness_nm_per_rad"]["upper_yaw"] == pytest.approx(k_yaw)
+    with pytest.raises(InputError, match="yaw sources"):
+        fitted_record("x", "muscle", [_best("passive_resonance"),
+                                      _best(parameters={"neck_c_pitch": 0.3})])
+
+
+def test_a_resume_refuses_a_checkpoint_fitted_with_another_yaw(tmp_path, monkeypatch):
+    """The yaw source moves every neck fit's objective (measured: ``muscle``'s joint optimum
+    0.376 with the roll ratio, 0.414 with the passive resonance): a checkpoint made with
+    another, or before the choice (no "yaw_source"), is not resumed silently."""
+    from hn_drake.analysis.human_fit import FitRun, FitSpec
+    from hn_drake.errors import InputError
+
+    spec = FitSpec(config="muscle", sets=["latec"], neck=True, evaluator="linear")
+    run = FitRun(spec, tmp_path / "fit", budget=12, popsize=4)
+    settings = run._settings()
+    assert settings["yaw_source"] == "passive_resonance"
+    saved = {k: v for k, v in settings.items() if k != "yaw_source"}  # before the choice
+    (tmp_path / "fit").mkdir()
+    from hn_drake.analysis.run_folder import RunFolder
+
+    RunFolder(tmp_path / "fit").save({"es": None, "rows": 0, "wall_s": 0.0,
+                                      "settings": saved})
+    with pytest.raises(InputError, match="yaw"):
+        run.run(resume=True)

@@ -163,3 +163,64 @@ def test_muscle_posture_with_halved_pitch_stiffness_stays_at_the_papers():
     assert row["head_cg_t1_anterior_mm"] == pytest.approx(39.86, abs=0.1)
     assert 0.5 < row["settle_time_s"] < 3.5
     print(f"settle time with halved pitch stiffness: {row['settle_time_s']:.2f} s")
+
+
+# --- the yaw joint from the human's passive yaw resonance (YAW_PASSIVE, the default) ---
+
+def test_passive_yaw_held_joint_terms_give_the_sourced_peak():
+    """The held-joint terms: the base-driven oscillator with YAW_PASSIVE's damping ratio
+    and natural frequency peaks at 5.2 dB, 2.1 Hz (Peng et al. 1996), found here by brute
+    force over a dense grid (a wrong peak-ratio formula or a swapped r would miss it)."""
+    from hn_drake.neck_rules import YAW_PASSIVE, transmissibility
+
+    zeta, f_n = YAW_PASSIVE.damping_ratio, YAW_PASSIVE.natural_frequency_hz
+    f = np.linspace(0.5, 6.0, 200001)
+    T = transmissibility(f / f_n, zeta)
+    assert 20.0 * np.log10(T.max()) == pytest.approx(5.2, abs=1e-6)
+    assert f[np.argmax(T)] == pytest.approx(2.1, abs=1e-4)
+    assert zeta == pytest.approx(0.343, abs=1e-3) and f_n > 2.1  # a damper pulls the peak down
+
+
+def test_the_passive_plant_has_the_sourced_yaw_peak():
+    """The calibrated joint terms on the whole passive plant (every joint free): its head-in-
+    space yaw peak is Peng et al.'s within 0.02 Hz and 0.05 dB (the calibration solves to
+    1e-10; the tolerance covers the 4-digit rounding of the constants); the held-joint
+    terms alone miss it by > 0.5 dB (the coupling the calibration is there for)."""
+    from hn_drake.neck_rules import YAW_PASSIVE, passive_yaw_peak
+
+    plant = PlantConfig()
+    inertia = yaw_inertia_kg_m2(plant)
+
+    def with_yaw(k_c):
+        k, c = list(plant.stiffness()), list(plant.damping())
+        k[J["upper_yaw"]], c[J["upper_yaw"]] = k_c
+        return dataclasses.replace(plant, stiffness_nm_per_rad=k, damping_nms_per_rad=c)
+
+    hz, db = passive_yaw_peak(with_yaw(YAW_PASSIVE.joint(inertia)))
+    assert hz == pytest.approx(2.1, abs=0.02) and db == pytest.approx(5.2, abs=0.05)
+    held = YAW_PASSIVE.joint(inertia, YAW_PASSIVE.damping_ratio,
+                             YAW_PASSIVE.natural_frequency_hz)
+    assert abs(passive_yaw_peak(with_yaw(held))[1] - 5.2) > 0.5
+
+
+def test_a_fitted_neck_takes_its_yaw_from_the_chosen_source():
+    """passive_resonance: the yaw joint of any fitted neck is the calibrated one, whatever
+    the roll (no yaw data, no roll dependence); roll_ratio: the upper roll x 0.304, and
+    only where the upper roll was fitted; an unknown source is one clear error."""
+    from hn_drake.analysis.fit_neck import neck_record
+    from hn_drake.errors import InputError
+    from hn_drake.neck_rules import YAW_PASSIVE
+
+    k_yaw, c_yaw = YAW_PASSIVE.joint(yaw_inertia_kg_m2(PlantConfig()))
+    for neck in ({"neck_k_upper_roll": 20.0}, {"neck_k_upper_roll": 200.0},
+                 {"neck_c_pitch": 0.3}):
+        rec = neck_record(neck)
+        assert rec["stiffness_nm_per_rad"]["upper_yaw"] == pytest.approx(k_yaw, rel=1e-9)
+        assert rec["damping_nms_per_rad"]["upper_yaw"] == pytest.approx(c_yaw, rel=1e-9)
+        assert "Peng" in rec["rule"]
+    rec = neck_record({"neck_k_upper_roll": 20.0}, yaw_source="roll_ratio")
+    assert rec["stiffness_nm_per_rad"]["upper_yaw"] == pytest.approx(YAW_RULE.ratio * 20.0)
+    assert "upper_yaw" not in neck_record({"neck_c_pitch": 0.3},
+                                          yaw_source="roll_ratio")["stiffness_nm_per_rad"]
+    with pytest.raises(InputError, match="yaw source"):
+        neck_record({"neck_c_pitch": 0.3}, yaw_source="from_yaw_data")

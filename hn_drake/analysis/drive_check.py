@@ -15,6 +15,14 @@ predicted deflection on any drive exceeds ``REJECT_RATIO`` of its room to a join
 (below); the time-domain standard experiments (``standard_experiments``) remain the
 shipping test.
 
+**Two baselines.**  A drive starts the neck at its passive equilibrium
+(``Scenario.vehicle(start_settled=True)``), the loop is linearised about its settled
+posture, and where the loop has a slow mode the two differ for the whole drive (measured:
+``muscle_uneck_his`` candidates' upper pitch 11.9 deg at the start, 8.1 deg settled, a 53
+s mode; the simulated stop-and-go is the linear response shifted by the 3.8 deg between
+them, to within 0.5 deg).  The deflection is checked from both (``drive_margins``): the
+slow mode moves the neck between them, so the worse of the two bounds it.
+
 What the prediction leaves out: the drive's yaw rotation of T1 (the head turns with the
 trunk; the linear loop is linearised upright and at rest) and the loop's nonlinearity at
 the drives' 0.1-0.5 g (``bench/drive_check.md`` compares the prediction with the
@@ -41,15 +49,18 @@ PAD_S = 30.0
 #: energy of a built-in drive's main T1 acceleration (measured: the double lane change's
 #: lateral; 1e-5 the stop-and-go's fore-aft).
 MAX_HZ = 3.0
-#: A candidate is rejected where a drive's predicted deflection from the settled posture
-#: exceeds this multiple of the room from that posture to the joint's SDF limit.
-#: Calibrated on ``bench/drive_check.md``: the linear deflection exceeds the simulated
-#: one by up to 1.53x near the limits (``muscle_human``'s stop-and-go lower pitch, 40 vs
-#: 26 deg), and the shipped configurations, all inside their limits in the simulation,
-#: predict at most 1.08x their room; ``muscle_uneck_his`` seed 3 of the joint fit, which
-#: leaves its limits on two drives in the simulation, predicts 2.5x (upper roll, double
-#: lane change) and 1.9x (upper pitch, stop-and-go).
-REJECT_RATIO = 1.5
+#: A candidate is rejected where a drive's predicted deflection from the settled or the
+#: start posture exceeds this multiple of the room from that posture to the joint's SDF
+#: limit.  Calibrated on ``bench/drive_check.md`` and the joint fits of round 8 (both
+#: baselines): the linear deflection exceeds the simulated one by up to 1.53x near the
+#: lower pitch and roll limits (``muscle_human``'s stop-and-go lower pitch, 40 vs 26 deg),
+#: and the shipped configurations, all inside their limits in the simulation, predict at
+#: most 1.08x their room; every ``muscle_uneck_his`` candidate that leaves a limit in the
+#: simulated drives predicts >= 1.44x (its upper pitch on the stop-and-go, from the start
+#: posture; 2.2-2.9x for the four seeds' bests).  1.25 lies between.  Where the linear
+#: deflection is accurate (the upper pitch: within 0.5 deg of the simulation once the
+#: baseline is right) a fit may ask for 1.0 (``FitSpec.drive_room_ratio``).
+REJECT_RATIO = 1.25
 
 
 @functools.cache
@@ -121,18 +132,20 @@ def neck_frfs(lin, exact: bool = False) -> dict[str, np.ndarray]:
 
 
 def predicted_neck_angles(lin, name: str, exact: bool = False,
-                          frfs: dict[str, np.ndarray] | None = None) -> np.ndarray:
+                          frfs: dict[str, np.ndarray] | None = None,
+                          baseline_rad: np.ndarray | None = None) -> np.ndarray:
     """The neck angles (n, 5) [rad] (``NECK_JOINTS`` order) the linear loop ``lin``
     predicts over the built-in drive ``name`` (module docstring): the settled posture
-    plus the response to the drive's fore-aft (direction "x") and lateral ("y")
-    acceleration, where ``lin`` has that direction (``frfs``: ``neck_frfs(lin, exact)``
-    if the caller has them)."""
+    (or ``baseline_rad``, e.g. ``start_posture_rad``) plus the response to the drive's
+    fore-aft (direction "x") and lateral ("y") acceleration, where ``lin`` has that
+    direction (``frfs``: ``neck_frfs(lin, exact)`` if the caller has them)."""
     from hn_drake.neck_sets import NECK_JOINTS
 
     acc = drive_accelerations(name)
     n = _common_length()  # one set of lines for every drive: one solve a candidate
     frfs = neck_frfs(lin, exact) if frfs is None else frfs
-    q0 = lin.signal_nominal[[lin.signal_index(f"q_{j}") for j in NECK_JOINTS]]
+    q0 = (lin.signal_nominal[[lin.signal_index(f"q_{j}") for j in NECK_JOINTS]]
+          if baseline_rad is None else np.asarray(baseline_rad, float))
     dq = np.zeros((n, len(NECK_JOINTS)))
     for k, axis in enumerate(("x", "y")):
         if axis not in frfs or not np.any(acc[:, k]):
@@ -142,34 +155,56 @@ def predicted_neck_angles(lin, name: str, exact: bool = False,
     return q0[None, :] + dq[:len(acc) + int(round(10.0 / TICK_S))]
 
 
+def start_posture_rad(lin) -> np.ndarray:
+    """The neck angles (5,) [rad] a built-in drive starts from on ``lin``'s plant: its
+    passive equilibrium (``Scenario.vehicle``'s ``start_settled``; the built-in drives
+    start at rest, so T1's gravity is the plant's own)."""
+    from hn_drake.neck_rules import passive_posture_rad
+
+    return np.asarray(passive_posture_rad(lin.scenario.plant), float)
+
+
 def drive_margins(lin, names=None) -> list[dict]:
     """Per built-in drive: the predicted neck angles' smallest distance to their SDF
     limits [rad] (negative: beyond), "within" (every joint inside), and the largest
-    deflection from the settled posture as a multiple of the room to the limit on that
-    side ("room_ratio", its joint)."""
+    deflection as a multiple of the room to the limit on that side ("room_ratio", its
+    joint, "room_baseline": "settled" or "start"), from the settled posture and from the
+    drive's start posture alike (module docstring, *Two baselines*)."""
     from hn_drake.neck_sets import NECK_JOINTS
 
     lo, hi = (np.asarray(v, float) for v in lin.info["neck_q_limits_rad"])
-    q0 = np.asarray(lin.info["neck_q_rad"], float)
+    baselines = {"settled": np.asarray(lin.info["neck_q_rad"], float),
+                 "start": start_posture_rad(lin)}
     frfs = neck_frfs(lin)
     out = []
     for name in drive_names() if names is None else names:
-        q = predicted_neck_angles(lin, name, frfs=frfs)
-        margin = np.minimum(q - lo[None, :], hi[None, :] - q).min(axis=0)
-        with np.errstate(divide="ignore"):
-            ratio = np.maximum((q.max(0) - q0) / (hi - q0), (q0 - q.min(0)) / (q0 - lo))
-        j, k = int(np.argmin(margin)), int(np.argmax(ratio))
-        out.append({"drive": name, "margin_rad": float(margin[j]), "joint": NECK_JOINTS[j],
-                    "within": bool(margin[j] > 0.0), "room_ratio": float(ratio[k]),
-                    "room_joint": NECK_JOINTS[k]})
+        worst = None
+        for label, q0 in baselines.items():
+            q = predicted_neck_angles(lin, name, frfs=frfs, baseline_rad=q0)
+            margin = np.minimum(q - lo[None, :], hi[None, :] - q).min(axis=0)
+            with np.errstate(divide="ignore"):
+                ratio = np.maximum((q.max(0) - q0) / (hi - q0), (q0 - q.min(0)) / (q0 - lo))
+            j, k = int(np.argmin(margin)), int(np.argmax(ratio))
+            row = {"drive": name, "margin_rad": float(margin[j]), "joint": NECK_JOINTS[j],
+                   "within": bool(margin[j] > 0.0), "room_ratio": float(ratio[k]),
+                   "room_joint": NECK_JOINTS[k], "room_baseline": label}
+            if worst is None:
+                worst = row
+                continue
+            if row["margin_rad"] < worst["margin_rad"]:
+                worst |= {k_: row[k_] for k_ in ("margin_rad", "joint", "within")}
+            if row["room_ratio"] > worst["room_ratio"]:
+                worst |= {k_: row[k_] for k_ in ("room_ratio", "room_joint", "room_baseline")}
+        out.append(worst)
     return out
 
 
-def loop_rejection(lin, flat: dict, unstable_radius: float, drive_check: bool = True) -> str:
+def loop_rejection(lin, flat: dict, unstable_radius: float, drive_check: bool = True,
+                   reject_ratio: float = REJECT_RATIO) -> str:
     """Why a fit rejects the candidate whose linear loop is ``lin`` ("" where it does
     not): an unstable loop (spectral radius above ``unstable_radius``), or (with
-    ``drive_check``) a built-in drive whose predicted deflection exceeds REJECT_RATIO of
-    the room to a joint limit.  Writes the spectral radius and the largest room ratio
+    ``drive_check``) a built-in drive whose predicted deflection exceeds ``reject_ratio``
+    of the room to a joint limit.  Writes the spectral radius and the largest room ratio
     into ``flat`` (the candidate's record in the archive)."""
     flat["spectral_radius"] = rho = float(lin.spectral_radius)
     if rho > unstable_radius:
@@ -178,8 +213,8 @@ def loop_rejection(lin, flat: dict, unstable_radius: float, drive_check: bool = 
         return ""
     worst = max(drive_margins(lin), key=lambda m: m["room_ratio"])
     flat["drive_room_ratio"] = worst["room_ratio"]
-    if worst["room_ratio"] > REJECT_RATIO:
+    if worst["room_ratio"] > reject_ratio:
         return (f"drifts on the {worst['drive']}: the linear loop's {worst['room_joint']} "
                 f"deflection is {worst['room_ratio']:.2f} x its room to the joint limit "
-                f"(> {REJECT_RATIO}, hn_drake.analysis.drive_check)")
+                f"(> {reject_ratio}, hn_drake.analysis.drive_check)")
     return ""

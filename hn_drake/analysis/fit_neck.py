@@ -5,10 +5,12 @@ of values makes.
 One neck (issue 28): what the data fit sets its own joints, and what they do not inform
 follows a sourced rule (``hn_drake.neck_rules``):
 
-- roll (LatEC): the lower and upper roll stiffness and one roll damping; the upper yaw
-  joint follows the upper roll by the yaw/roll ratio of ``neck_rules.YAW_RULE`` (0.304:
-  Oda et al. 1992 and the in-vivo C0-C2 share of axial rotation), stiffness and damping
-  alike, so the head's yaw resonance moves with the fitted roll (no yaw data in any fit);
+- roll (LatEC): the lower and upper roll stiffness and one roll damping;
+- yaw (no data in any fit): the upper yaw joint of a fitted neck is set by
+  ``neck_rules.YAW_SOURCE``: "passive_resonance" (default: the stiffness and damping that
+  give the head the human's passive yaw peak, 5.2 dB at 2.1 Hz, Peng et al. 1996,
+  ``neck_rules.YAW_PASSIVE``) or "roll_ratio" (rounds 6-8: the upper roll's stiffness and
+  damping x 0.304, ``neck_rules.YAW_RULE``, only where the upper roll was fitted);
 - pitch (B8EC): the pitch damping and, new, the two pitch stiffnesses, each with the
   springs' rest angles that keep the paper's passive posture exactly
   (``neck_rules.rest_angles_for_posture``: an exact reparametrisation of the static
@@ -20,7 +22,8 @@ from __future__ import annotations
 
 import functools
 
-from hn_drake.neck_rules import PITCH_BOUNDS, YAW_RULE
+from hn_drake.errors import InputError
+from hn_drake.neck_rules import PITCH_BOUNDS, YAW_PASSIVE, YAW_RULE, YAW_SOURCE, YAW_SOURCES
 
 #: Passive-neck parameters a fit may tune, per plane: name -> (kind, the joints of
 #: NECK_JOINTS it sets); kind "stiffness", "damping", or "posture_stiffness" (stiffness
@@ -83,12 +86,26 @@ def _posture_gravity_nm(base: str) -> tuple[float, ...]:
                                                       _paper_posture()))
 
 
-def neck_record(neck: dict, base: str = "paper") -> dict:
+@functools.cache
+def _yaw_inertia_kg_m2(base: str) -> float:
+    """The head's yaw inertia at the paper posture on the base neck's plant (its masses:
+    every candidate shares it)."""
+    from hn_drake.neck_rules import yaw_inertia_kg_m2
+    from hn_drake.plant import PlantConfig
+
+    return yaw_inertia_kg_m2(PlantConfig(neck=base), _paper_posture())
+
+
+def neck_record(neck: dict, base: str = "paper", yaw_source: str = YAW_SOURCE) -> dict:
     """The "neck" record of a fitted configuration (``hn_drake.neck_sets.fitted_neck_set``)
     from passive-neck parameter values: their joints' stiffness [N m/rad] and damping
-    [N m s/rad], the upper yaw by the rule where the upper roll was fitted, and the pitch
-    springs' rest angles [rad] ("q_rest_rad") where a pitch stiffness was."""
+    [N m s/rad], the upper yaw by ``yaw_source`` (module docstring; "roll_ratio" only
+    where the upper roll was fitted), and the pitch springs' rest angles [rad]
+    ("q_rest_rad") where a pitch stiffness was."""
     from hn_drake.neck_sets import NECK_JOINTS, neck_parameter_set
+
+    if yaw_source not in YAW_SOURCES:
+        raise InputError(f"yaw source {yaw_source!r}: choose one of {list(YAW_SOURCES)}")
 
     rec = {"base": base, "stiffness_nm_per_rad": {}, "damping_nms_per_rad": {}}
     for name, value in neck.items():
@@ -101,7 +118,17 @@ def neck_record(neck: dict, base: str = "paper") -> dict:
     k.update(rec["stiffness_nm_per_rad"])
     c.update(rec["damping_nms_per_rad"])
     ref, yaw = YAW_RULE.reference_joint, YAW_RULE.yaw_joint
-    if ref in rec["stiffness_nm_per_rad"] or ref in rec["damping_nms_per_rad"]:
+    if yaw_source == "passive_resonance" and neck:
+        kc = YAW_PASSIVE.joint(_yaw_inertia_kg_m2(base))
+        rec["stiffness_nm_per_rad"][yaw], rec["damping_nms_per_rad"][yaw] = kc
+        rec["rule"] = (f"{yaw}: the passive yaw peak {YAW_PASSIVE.peak_db} dB at "
+                       f"{YAW_PASSIVE.peak_hz} Hz (Peng, Hain & Peterson 1996) on the "
+                       f"head's yaw inertia {_yaw_inertia_kg_m2(base):.5f} kg m^2: zeta "
+                       f"{YAW_PASSIVE.damping_ratio:.3f}, f_n "
+                       f"{YAW_PASSIVE.natural_frequency_hz:.3f} Hz "
+                       "(hn_drake.neck_rules.YAW_PASSIVE)")
+    elif yaw_source == "roll_ratio" and (ref in rec["stiffness_nm_per_rad"]
+                                         or ref in rec["damping_nms_per_rad"]):
         rec["stiffness_nm_per_rad"][yaw] = YAW_RULE.ratio * k[ref]
         rec["damping_nms_per_rad"][yaw] = YAW_RULE.ratio * c[ref]
         rec["rule"] = (f"{yaw} = {YAW_RULE.ratio:.3f} x {ref} (stiffness and damping; "

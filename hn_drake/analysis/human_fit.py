@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hn_drake.analysis.drive_check import loop_rejection
+from hn_drake.analysis.drive_check import REJECT_RATIO, loop_rejection
 from hn_drake.analysis.fit_neck import (  # noqa: F401 (re-exported)
     NECK_BOUNDS,
     NECK_PARAMETER_JOINTS,
@@ -59,6 +59,7 @@ from hn_drake.analysis.human_experiment import (  # noqa: F401 (re-exported)
 )
 from hn_drake.analysis.run_folder import RunFolder
 from hn_drake.errors import InputError
+from hn_drake.neck_rules import YAW_SOURCE
 from hn_drake.neck_sets import FITTED_DIR  # noqa: F401 (re-exported: the shipped records)
 from hn_drake.perturbation import MultisineSpec
 
@@ -225,6 +226,11 @@ class FitSpec:
     evaluator: str = "auto"
     #: reject a candidate whose linear loop drifts out of its limits on a drive
     drive_check: bool = True  # (``drive_check.loop_rejection``; linear evaluator only)
+    #: the deflection, as a multiple of the room to a joint limit, beyond which the drive
+    #: check rejects (``drive_check.REJECT_RATIO`` a screen for drift; 1.0: within the
+    #: limits as the linear loop predicts them, for a loop the screen lets through and
+    #: the simulated drives do not)
+    drive_room_ratio: float = REJECT_RATIO
 
     def plant(self):
         from hn_drake.plant import PlantConfig
@@ -300,7 +306,7 @@ def candidate_evaluation(spec: FitSpec, params: dict[str, float],
         flat = {f"{s}:{k}": v for s, d in res["fevals"].items() for k, v in d.items()}
         lin = res["signals"].get("linear_loop") if spec.evaluator == "linear" else None
         reason = "" if lin is None else loop_rejection(lin, flat, UNSTABLE_RADIUS,
-                                                       spec.drive_check)
+                                                       spec.drive_check, spec.drive_room_ratio)
         return (None if reason else value), reason, flat
     except Exception as e:  # noqa: BLE001 - a failed candidate is recorded, not hidden
         return None, f"{type(e).__name__}: {e}", {}
@@ -371,9 +377,13 @@ class FitRun:
     stall_rtol: float = 1e-3
 
     def _settings(self) -> dict:
-        spec = asdict(self.spec)  # drive_check apart: a checkpoint before it compares equal
+        spec = asdict(self.spec)  # the drive check apart: a checkpoint before it compares equal
         out = {"spec": spec, "drive_check": spec.pop("drive_check"), "budget": self.budget,
                "popsize": self.popsize, "sigma0": self.sigma0, "seed": self.seed}
+        ratio = spec.pop("drive_room_ratio")
+        if ratio != REJECT_RATIO:  # (absent: the default, as in a checkpoint before it)
+            out["drive_room_ratio"] = ratio
+        out["yaw_source"] = YAW_SOURCE  # (``run`` refuses a checkpoint made with another)
         if self.stall_generations:  # (absent: a checkpoint of a fit made before the rule)
             out |= {"stall_generations": self.stall_generations,
                     "stall_rtol": self.stall_rtol}
@@ -391,6 +401,12 @@ class FitRun:
             # maxfevals follows); every other setting must be the checkpoint's
             saved = {k: v for k, v in self._settings().items() if k != "budget"}
             folder.check_settings(state, saved)
+            # a checkpoint made before the choice set a fitted neck's yaw by the roll ratio
+            fit_yaw = state.get("settings", {}).get("yaw_source", "roll_ratio")
+            if self.spec.neck and fit_yaw != YAW_SOURCE:
+                raise InputError(f"--resume: the checkpoint ({folder.checkpoint}) set the "
+                                 f"neck's yaw by {fit_yaw!r}, this code by {YAW_SOURCE!r} "
+                                 "(hn_drake.neck_rules.YAW_SOURCE); use a new --out")
             es, n_rows, t_used = state["es"], state["rows"], state["wall_s"]
             es.opts.set({"maxfevals": self.budget})
             folder.truncate(n_rows)
@@ -523,6 +539,8 @@ class FitRun:
                "fevals": json.loads(best["fevals"]),
                "evaluator": self.spec.evaluator, "stability": stability,
                "drive_check": self.spec.drive_check and self.spec.evaluator == "linear",
+               "drive_room_ratio": self.spec.drive_room_ratio,
+               "yaw_source": YAW_SOURCE,
                "stop": (stop or {}) | {"stall_generations": self.stall_generations,
                                        "stall_rtol": self.stall_rtol}}
         if self.spec.evaluator != "time":  # what is shipped is checked in the time domain
@@ -597,9 +615,14 @@ def fitted_record(name: str, base: str, fits: list[dict]) -> dict:
         if f["config"] != base:
             raise InputError(f"{name}: fit of {f['config']!r}, expected {base!r}")
     params, neck = split_parameters({k: v for f in fits for k, v in f["parameters"].items()})
+    # the yaw joint as the fit had it (a fit recorded before the choice: the roll ratio)
+    yaw_sources = {f.get("yaw_source", "roll_ratio") for f in fits}
+    if len(yaw_sources) > 1:
+        raise InputError(f"{name}: fits made with different yaw sources {sorted(yaw_sources)}")
+    yaw_source, = yaw_sources
     data = {"name": name, "base": base, "kind": "fitted to human data",
             "parameters": params,
-            **({"neck": neck_record(neck) | {"sets": sorted(
+            **({"neck": neck_record(neck, yaw_source=yaw_source) | {"sets": sorted(
                 {s for f in fits for s in f["sets"]})}} if neck else {}),
             "provenance": {"sets": sorted({s for f in fits for s in f["sets"]}),
                            "algorithm": fits[0]["algorithm"],

@@ -59,6 +59,7 @@ def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
     (then polished from its polished best, the earlier record kept as "previous")."""
     from scipy.optimize import least_squares, minimize
 
+    from hn_drake.analysis.drive_check import REJECT_RATIO
     from hn_drake.analysis.human_fit import (
         PENALTY,
         UNSTABLE_RADIUS,
@@ -82,10 +83,18 @@ def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
     if "polish" in best and not again:
         return best["polish"]
     previous = best.get("polish", {})  # the whole chain of earlier polishes
+    from hn_drake.neck_rules import YAW_SOURCE
+
+    fit_yaw = best.get("yaw_source", "roll_ratio")  # (a fit recorded before the choice)
+    if fit_yaw != YAW_SOURCE and any(n.startswith("neck_") for n in best["parameters"]):
+        raise InputError(f"{folder}: the fit set its neck's yaw by {fit_yaw!r}, this code by "
+                         f"{YAW_SOURCE!r} (hn_drake.neck_rules.YAW_SOURCE): its objective "
+                         "would not compare; fit again")
     names = list(best["parameters"])
     spec = FitSpec(config=best["config"], sets=list(best["sets"]),
                    neck=any(n.startswith("neck_") for n in names), evaluator="linear",
-                   drive_check=bool(best.get("drive_check", False)))  # as the fit did
+                   drive_check=bool(best.get("drive_check", False)),  # as the fit did
+                   drive_room_ratio=float(best.get("drive_room_ratio", REJECT_RATIO)))
     if spec.names != names:
         raise InputError(f"{folder}: the fit's parameters {names} are not FitSpec's "
                          f"{spec.names} today")
