@@ -96,3 +96,30 @@ def test_every_fact_cites_a_year():
         assert fact.note
     assert YAW_FACTS["passive_resonance_hz"].value == 2.1
     assert YAW_FACTS["passive_peak_db"].value == 5.2
+
+
+def test_the_linear_yaw_response_is_the_simulated_one():
+    """``linear_yaw_response`` (the linearised loop, 300 lines) against the simulated
+    multisine (3 periods, the first discarded) on the neck with the passive-resonance yaw:
+    ``pid`` (head-in-space feedback) and ``muscle_uneck_his`` (its integrators, the least
+    linear of the families in yaw) agree within 0.01 decade and 1.5 deg at every line up to
+    8 Hz (measured 1e-4 / 0.01 and 0.0052 / 0.88: the latter's settling transient), the
+    peak within 0.03 Hz and 0.15 dB, the low-frequency gain within 0.005."""
+    from hn_drake.analysis.fit_neck import plant_with_neck
+    from hn_drake.analysis.yaw import linear_yaw_response, yaw_response
+
+    plant = plant_with_neck(PlantConfig(), {"neck_c_roll": PlantConfig().damping()[2]})
+    for cfg in ("pid", "muscle_uneck_his"):
+        sim, lin = yaw_response(cfg, plant, periods=3), linear_yaw_response(cfg, plant)
+        f = sim.frf["freq"].to_numpy()
+        Gs = sim.frf["gain"].to_numpy() * np.exp(1j * np.radians(sim.frf["phase_deg"].to_numpy()))
+        fl = lin.frf["freq"].to_numpy()
+        Gl = lin.frf["gain"].to_numpy() * np.exp(1j * np.radians(lin.frf["phase_deg"].to_numpy()))
+        Gi = np.interp(np.log(f), np.log(fl), Gl.real) + 1j * np.interp(np.log(f), np.log(fl),
+                                                                         Gl.imag)
+        band = f <= 8.0
+        assert np.max(np.abs(np.log10(np.abs(Gs[band] / Gi[band])))) < 0.01, cfg
+        assert np.max(np.abs(np.degrees(np.angle(Gs[band] / Gi[band])))) < 1.5, cfg
+        assert lin.peak_hz == pytest.approx(sim.peak_hz, abs=0.03)
+        assert lin.peak_db == pytest.approx(sim.peak_db, abs=0.15)
+        assert lin.low_frequency_gain == pytest.approx(sim.low_frequency_gain, abs=0.005)

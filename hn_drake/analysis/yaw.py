@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from hn_drake.analysis.frf import multisine_frf
+from hn_drake.errors import InputError
 from hn_drake.perturbation import MultisineSpec
 
 
@@ -207,15 +208,52 @@ def yaw_response(config="muscle", plant=None, spec: MultisineSpec = YAW_SPEC,
         solver_failures=int(res.solver_stats.get("failures", 0)))
 
 
+#: Lines of the linearised loop's yaw FRF (``linear_yaw_response``): log-spaced over the
+#: multisine's band, dense enough that the peak's parabola is exact to < 0.01 dB.
+LINEAR_LINES = 300
+
+
+def linear_yaw_response(config="muscle", plant=None, spec: MultisineSpec = YAW_SPEC,
+                        lines: int = LINEAR_LINES, **scenario_kw) -> YawResponse:
+    """``yaw_response`` from the linearised closed loop (``hn_drake.linear``; exact for small
+    motions, the simulated multisine's amplitude is 0.5 rad/s^2): head_wz / t1_wz on
+    ``lines`` log-spaced lines over ``spec``'s band, in milliseconds a line against a
+    simulation of the whole multisine.  ``euler_gain`` is head_yaw / t1_yaw; the active
+    yaw torque and solver failures are the linear loop's nominal (0)."""
+    from hn_drake import Scenario
+    from hn_drake.linear import input_direction, linearize
+
+    if plant is not None:
+        scenario_kw["plant"] = plant
+    sc = Scenario.yaw(config=config, duration=10.0, **scenario_kw)
+    lin = linearize(sc, {"yaw": input_direction("yaw")}, max_freq_hz=max(spec.f_max_hz, 10.0))
+    f = np.geomspace(spec.f_min_hz, spec.f_max_hz, lines)
+    H = lin.frf("yaw", ["head_wz", "t1_wz", "head_yaw", "t1_yaw"], f)
+    G = H[:, 0] / H[:, 1]
+    frf = pd.DataFrame({"freq": f, "gain": np.abs(G), "phase_deg": np.degrees(np.angle(G)),
+                        "coherence": 1.0, "euler_gain": np.abs(H[:, 2] / H[:, 3])})
+    peak_hz, peak_db, inside = frf_peak(frf)
+    g0, f0 = low_frequency_gain(frf, max(LOW_FREQUENCY_HZ, spec.f_min_hz))
+    return YawResponse(
+        config=config if isinstance(config, str) else getattr(config, "name", "custom"),
+        frf=frf, peak_hz=peak_hz, peak_db=peak_db, peak_in_band=inside,
+        low_frequency_gain=g0, low_frequency_hz=f0, max_tau_yaw_nm=0.0, solver_failures=0)
+
+
 def yaw_report(configs: Sequence, plants: dict | None = None,
                spec: MultisineSpec = YAW_SPEC, periods: int = YAW_PERIODS,
-               mode: str = "fast") -> pd.DataFrame:
+               mode: str = "fast", method: str = "time") -> pd.DataFrame:
     """One row per configuration (a name, or a (label, config, plant) triple): peak
     frequency and height, low-frequency gain, the Euler-angle gain at the lowest line, the
     yaw joint's stiffness and held-joint natural frequency, and the peak frequency over
     the human's (``HUMAN_PASSIVE_RESONANCE_HZ`` 2.1 Hz, 5.2 dB; closed loop 2.9 Hz, 1.1 dB).
-    ``plants``: {label: PlantConfig} for the configurations given by name."""
+    ``plants``: {label: PlantConfig} for the configurations given by name.  ``method``:
+    "time" (``yaw_response``, the simulated multisine) or "linear"
+    (``linear_yaw_response``)."""
     from hn_drake.neck_rules import yaw_natural_frequency_hz
+
+    if method not in ("time", "linear"):
+        raise InputError(f"method must be 'time' or 'linear', got {method!r}")
     from hn_drake.plant import PlantConfig
     from hn_drake.scenario import fitted_plant
 
@@ -223,7 +261,8 @@ def yaw_report(configs: Sequence, plants: dict | None = None,
     for item in configs:
         label, config, plant = item if isinstance(item, tuple) else (
             item, item, (plants or {}).get(item))
-        r = yaw_response(config, plant, spec, periods, mode)
+        r = (yaw_response(config, plant, spec, periods, mode) if method == "time" else
+             linear_yaw_response(config, plant, spec))
         used = fitted_plant(config, plant or PlantConfig())
         rows.append({
             "label": label, "config": r.config,
