@@ -1,10 +1,15 @@
-"""The head's yaw response against the human facts, on the paper / fitted necks and under
-the yaw rule of ``hn_drake.neck_rules``; and the posture kept while both pitch stiffnesses
-are halved (the exact rest-angle reparametrisation).  Writes bench/yaw_report.md.
+"""The head's yaw response against the human facts: every shipped configuration on its
+fitted neck, the defaults on the "paper" neck and on the paper neck with the yaw joint
+from the human's passive yaw resonance (``hn_drake.neck_rules.YAW_PASSIVE``, the default
+yaw source of a fitted neck) or from the roll ratio (``YAW_RULE``, rounds 6-8); and the
+posture kept while both pitch stiffnesses are halved (the exact rest-angle
+reparametrisation).  Writes bench/yaw_report.md.
 
     python bench/yaw_report.py [--out bench] [--issue-band]
 
-About 1 min on a 2-core machine (twelve 15 s yaw runs, three 10 s posture runs).
+Every case from the linearised loop (``linear_yaw_response``, 300 lines) and the shipped
+configurations also from the simulated multisine (``yaw_response``): about 2 min on a
+2-core machine.
 """
 
 from __future__ import annotations
@@ -19,36 +24,39 @@ import numpy as np
 import pandas as pd
 
 from hn_drake import Scenario, prepare, simulate
+from hn_drake.analysis.fit_neck import plant_with_neck
 from hn_drake.analysis.posture import summarize
 from hn_drake.analysis.yaw import ISSUE_SPEC, YAW_FACTS, YAW_SPEC, yaw_report
 from hn_drake.model import NeckModel
 from hn_drake.neck_rules import (
     PITCH_BOUNDS,
     PITCH_REST_OFFSET_BOUNDS_RAD,
+    YAW_PASSIVE,
     YAW_RULE,
     passive_posture_rad,
     rule_plant,
     with_pitch_stiffness,
-    yaw_damping_ratio,
     yaw_inertia_kg_m2,
-    yaw_natural_frequency_hz,
 )
 from hn_drake.plant import Q_INITIAL_RAD, PlantConfig
 from hn_drake.scenario import fitted_plant
 
-CONFIGS = ("muscle", "muscle_human", "muscle_uneck_his_human", "pid_human", "passive")
+SHIPPED = ("muscle_human", "pid_human", "muscle_uneck_his_human")
+DEFAULTS = ("passive", "muscle", "pid", "muscle_uneck_his", "his_hot_all")
+
+
+def _passive_yaw(plant: PlantConfig) -> PlantConfig:
+    """``plant`` with the yaw joint from the passive resonance (as a fitted neck has it)."""
+    return plant_with_neck(plant, {"neck_c_roll": plant.damping()[2]})
 
 
 def _cases() -> list[tuple[str, str, PlantConfig]]:
-    out = []
-    for c in CONFIGS:
-        base = fitted_plant(c, PlantConfig())  # the fitted neck of a fitted configuration
-        out.append((f"{c} (its neck)", c, base))
-        out.append((f"{c} (yaw rule)", c, rule_plant(base)))
-    # the passive plant on muscle_human's neck: the rule's effect without any controller
-    mh = fitted_plant("muscle_human", PlantConfig())
-    out.append(("passive on muscle_human's neck", "passive", mh))
-    out.append(("passive on muscle_human's neck (yaw rule)", "passive", rule_plant(mh)))
+    paper = PlantConfig()
+    out = [(f"{c} (its fitted neck)", c, fitted_plant(c, paper)) for c in SHIPPED]
+    for c in DEFAULTS:
+        out.append((f"{c} (paper neck)", c, paper))
+        out.append((f"{c} (paper neck, passive-resonance yaw)", c, _passive_yaw(paper)))
+    out.append(("muscle (paper neck, roll-ratio yaw)", "muscle", rule_plant(paper)))
     return out
 
 
@@ -81,8 +89,12 @@ def main(argv=None) -> None:
     spec = ISSUE_SPEC if args.issue_band else YAW_SPEC
     prepare()
     t0 = time.time()
-    table = yaw_report(_cases(), spec=spec)
-    yaw_wall = time.time() - t0
+    cases = _cases()
+    table = yaw_report(cases, spec=spec, method="linear")
+    lin_wall = time.time() - t0
+    t0 = time.time()
+    timed = yaw_report(cases[:len(SHIPPED)], spec=spec, method="time")
+    time_wall = time.time() - t0
 
     paper = PlantConfig()
     q_eq = passive_posture_rad(paper)
@@ -98,52 +110,71 @@ def main(argv=None) -> None:
             "pitch k halved, rest angles from rest_angles_for_posture": _posture(halved, 10.0)}
     post_wall = time.time() - t1
 
-    show = table[["label", "k_yaw_nm_per_rad", "c_yaw_nms_per_rad", "f_yaw_held_hz",
-                  "peak_hz", "peak_db", "peak_in_band", "low_frequency_gain",
-                  "low_frequency_euler_gain", "gain_at_2hz", "max_tau_yaw_nm",
-                  "solver_failures"]]
+    show = table[["label", "k_yaw_nm_per_rad", "c_yaw_nms_per_rad", "peak_hz", "peak_db",
+                  "peak_in_band", "low_frequency_hz", "low_frequency_gain", "gain_at_2hz"]]
+    check = pd.DataFrame({
+        "label": timed["label"],
+        "peak_hz linear / time": [f"{a:.3g} / {b:.3g}" for a, b in
+                                  zip(table["peak_hz"][:len(SHIPPED)], timed["peak_hz"],
+                                      strict=True)],
+        "peak_db linear / time": [f"{a:.3g} / {b:.3g}" for a, b in
+                                  zip(table["peak_db"][:len(SHIPPED)], timed["peak_db"],
+                                      strict=True)],
+        "low-frequency gain linear / time": [
+            f"{a:.3g} / {b:.3g}" for a, b in zip(table["low_frequency_gain"][:len(SHIPPED)],
+                                                 timed["low_frequency_gain"], strict=True)],
+        "max_tau_yaw_nm (time)": timed["max_tau_yaw_nm"],
+        "solver_failures (time)": timed["solver_failures"]})
     facts = pd.DataFrame([{"fact": n, "value": str(f.value), "unit": f.unit,
                            "source": f.source} for n, f in YAW_FACTS.items()])
-    rule_rows = []
-    for label, _, plant in _cases()[::2][:4]:
-        r = rule_plant(plant)
-        rule_rows.append({"neck": label.split(" (")[0], "k_upper_roll": plant.stiffness()[2],
-                          "k_yaw": plant.stiffness()[4], "f_held_hz": yaw_natural_frequency_hz(
-                              plant), "rule k_yaw": r.stiffness()[4],
-                          "rule c_yaw": r.damping()[4],
-                          "rule f_held_hz": yaw_natural_frequency_hz(r),
-                          "rule zeta": yaw_damping_ratio(r)})
+    inertia = yaw_inertia_kg_m2(paper)
+    k_yaw, c_yaw = YAW_PASSIVE.joint(inertia)
     posture = pd.DataFrame([{"case": c, **v} for c, v in post.items()])
     rest_deg = np.degrees(np.array(halved.q_rest_rad) - Q_INITIAL_RAD)
-    text = f"""# Yaw response and the neck rules (bench/yaw_report.py)
+    text = f"""# Yaw response and the neck's yaw joint (bench/yaw_report.py)
 
 Written by `python bench/yaw_report.py{' --issue-band' if args.issue_band else ''}`; every
-number below was measured by that run (yaw runs {yaw_wall:.0f} s, posture runs
-{post_wall:.0f} s wall on the machine that ran it).
+number below was measured by that run (linear yaw FRFs {lin_wall:.0f} s, simulated
+{time_wall:.0f} s, posture runs {post_wall:.0f} s wall on the machine that ran it).
 
-## Human yaw facts (validation only; `hn_drake.analysis.yaw.YAW_FACTS`)
+## Human yaw facts (`hn_drake.analysis.yaw.YAW_FACTS`)
+
+The passive resonance and peak set the yaw joint of a fitted neck (below); every other
+fact is for validation only, and no yaw data entered any fit.
 
 {_md_table(facts)}
 
-## The yaw rule (`hn_drake.neck_rules.YAW_RULE`)
+## The yaw joint of a fitted neck (`hn_drake.neck_rules.YAW_SOURCE`)
 
-k_yaw = {YAW_RULE.ratio:.4f} x k_upper_roll = (C0-C2 yaw/roll secant stiffness
-{YAW_RULE.upper_complex_ratio:.4f}, Oda et al. 1992) x (C0-C2 share of in-vivo axial
-rotation {YAW_RULE.upper_share:.4f}, J Biomech 2021); c_yaw = the same ratio x c_upper_roll.
-The head's inertia about the upper yaw axis from the plant's mass matrix at the paper
-posture: {yaw_inertia_kg_m2(paper):.5f} kg m^2; f = sqrt(k/I)/2 pi (other joints held).
-A 2.1 Hz passive resonance would need k_yaw = {(2 * math.pi * 2.1) ** 2 *
-yaw_inertia_kg_m2(paper):.2f} N m/rad on this head (a validation number, not used).
+**passive_resonance** (default, `YAW_PASSIVE`): the stiffness and damping that give the
+passive head-neck (every joint free, the "paper" neck) Peng et al.'s passive peak,
+{YAW_PASSIVE.peak_db} dB at {YAW_PASSIVE.peak_hz} Hz. Held-joint oscillator on the head's
+yaw inertia {inertia:.5f} kg m^2 (the plant's mass matrix at the paper posture): zeta
+{YAW_PASSIVE.damping_ratio:.4f}, f_n {YAW_PASSIVE.natural_frequency_hz:.4f} Hz; calibrated
+on the whole plant (`calibrate_yaw_passive`, the joint's coupling takes ~1 dB off the
+held-joint peak): zeta {YAW_PASSIVE.joint_damping_ratio}, f_n
+{YAW_PASSIVE.joint_natural_frequency_hz} Hz, so k_yaw = {k_yaw:.3f} N m/rad, c_yaw =
+{c_yaw:.4f} N m s/rad.
 
-{_md_table(pd.DataFrame(rule_rows))}
+**roll_ratio** (rounds 6-8, `YAW_RULE`): k_yaw = {YAW_RULE.ratio:.4f} x k_upper_roll (Oda
+et al. 1992 x the in-vivo C0-C2 share of axial rotation), c_yaw the same ratio x
+c_upper_roll: the yaw resonance moved with the fitted roll (4.65 Hz for round 8's
+`muscle_human`, 11.6 Hz for `muscle_uneck_his_human`).
 
-## Measured: head-in-space yaw per trunk yaw (band {spec.f_min_hz}-{spec.f_max_hz} Hz,
-{spec.period_s:g} s period, {spec.rms} rad/s^2 RMS, 3 periods, first discarded)
+## Head-in-space yaw per trunk yaw, linearised loop ({spec.f_min_hz}-{spec.f_max_hz} Hz, 300 lines)
 
-Gain = head_wz / t1_wz (earth-vertical rates). `low_frequency_euler_gain`: head_yaw /
-t1_yaw at the lowest line (the 1/cos(head pitch) artefact of the Euler angle).
+Gain = head_wz / t1_wz (earth-vertical rates). The human with the reflexes (Peng et al.
+1996's model): 2.9 Hz, 1.1 dB; unity gain between 1 and 2 Hz, above 1 above 2 Hz
+(PMC4886158); the low-frequency gain tends to 1 with the eyes closed (no number
+retrieved).
 
 {_md_table(show)}
+
+## The shipped configurations: linear against the simulated multisine
+
+({spec.period_s:g} s period, {spec.rms} rad/s^2 RMS, 3 periods, the first discarded)
+
+{_md_table(check)}
 
 ## Posture with both pitch stiffnesses halved (`muscle`, 10 s, `Scenario.posture`)
 
