@@ -20,7 +20,12 @@ HERE = Path(__file__).parent
 
 
 def compare(config: str, label: str) -> list[dict]:
-    from hn_drake.analysis.drive_check import drive_margins, drive_names, predicted_neck_angles
+    from hn_drake.analysis.drive_check import (
+        drive_margins,
+        drive_names,
+        predicted_neck_angles,
+        start_posture_rad,
+    )
     from hn_drake.linear import input_direction, linearize
     from hn_drake.neck_sets import NECK_JOINTS
     from hn_drake.scenario import Scenario
@@ -34,12 +39,19 @@ def compare(config: str, label: str) -> list[dict]:
     for name in drive_names():
         t0 = time.perf_counter()
         q_lin = np.degrees(predicted_neck_angles(lin, name))
+        q_start = np.degrees(predicted_neck_angles(lin, name,
+                                                   baseline_rad=start_posture_rad(lin)))
         res = simulate(Scenario.vehicle(name, config=config))
         q_sim = np.degrees(res.signals[[f"q_{j}" for j in NECK_JOINTS]].to_numpy())
         for i, j in enumerate(NECK_JOINTS):
             rows.append({"configuration": label, "drive": name, "joint": j,
                          "linear_min_deg": float(q_lin[:, i].min()),
                          "linear_max_deg": float(q_lin[:, i].max()),
+                         "linear_start_min_deg": float(q_start[:, i].min()),
+                         "linear_start_max_deg": float(q_start[:, i].max()),
+                         "room_ratio": margins[name]["room_ratio"],
+                         "room_joint": margins[name]["room_joint"],
+                         "room_baseline": margins[name]["room_baseline"],
                          "time_min_deg": float(q_sim[:, i].min()),
                          "time_max_deg": float(q_sim[:, i].max()),
                          "limits_deg": (float(lo[i]), float(hi[i])),
@@ -54,20 +66,26 @@ def markdown(rows: list) -> str:
     lines = ["# The linear drive check against the simulated drives "
              "(`python bench/drive_check.py`)",
              "", "Each built-in drive's neck angle range [deg] per joint, the linearised loop's "
-             "prediction (`hn_drake.analysis.drive_check`) against the simulation; the joints "
-             "whose range reaches 2 deg or more in either. 'linear within' is the fit's check "
-             "(every joint inside its SDF limits); 'time warnings' the simulation's.", "",
-             "| configuration | drive | joint | linear [deg] | time [deg] | limits [deg] | "
-             "linear within | time warnings |", "|---|---|---|---|---|---|---|---|"]
+             "prediction (`hn_drake.analysis.drive_check`) from its settled posture and from "
+             "the drive's start posture, against the simulation; the joints whose range "
+             "reaches 2 deg or more in either. 'linear within' is every joint inside its SDF "
+             "limits from both baselines; 'room' the drive's largest deflection as a multiple "
+             "of the room to the limit (its joint, its baseline), which the fit rejects above "
+             "`REJECT_RATIO`; 'time warnings' the simulation's.", "",
+             "| configuration | drive | joint | linear, settled [deg] | linear, start [deg] | "
+             "time [deg] | limits [deg] | linear within | room | time warnings |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if max(abs(r["linear_max_deg"] - r["linear_min_deg"]),
                abs(r["time_max_deg"] - r["time_min_deg"])) < 2.0:
             continue
         lines.append(f"| {r['configuration']} | {r['drive']} | {r['joint']} | "
                      f"{r['linear_min_deg']:.1f} .. {r['linear_max_deg']:.1f} | "
+                     f"{r['linear_start_min_deg']:.1f} .. {r['linear_start_max_deg']:.1f} | "
                      f"{r['time_min_deg']:.1f} .. {r['time_max_deg']:.1f} | "
                      f"{r['limits_deg'][0]:.0f} .. {r['limits_deg'][1]:.0f} | "
                      f"{'yes' if r['linear_within'] else 'no'} | "
+                     f"{r['room_ratio']:.2f} ({r['room_joint']}, {r['room_baseline']}) | "
                      f"{r['time_warnings'] or '-'} |")
     return "\n".join(lines) + "\n"
 
