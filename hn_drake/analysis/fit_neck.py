@@ -121,12 +121,12 @@ def neck_record(neck: dict, base: str = "paper", yaw_source: str = YAW_SOURCE) -
     if yaw_source == "passive_resonance" and neck:
         kc = YAW_PASSIVE.joint(_yaw_inertia_kg_m2(base))
         rec["stiffness_nm_per_rad"][yaw], rec["damping_nms_per_rad"][yaw] = kc
-        rec["rule"] = (f"{yaw}: the passive yaw peak {YAW_PASSIVE.peak_db} dB at "
-                       f"{YAW_PASSIVE.peak_hz} Hz (Peng, Hain & Peterson 1996) on the "
-                       f"head's yaw inertia {_yaw_inertia_kg_m2(base):.5f} kg m^2: zeta "
-                       f"{YAW_PASSIVE.damping_ratio:.3f}, f_n "
-                       f"{YAW_PASSIVE.natural_frequency_hz:.3f} Hz "
-                       "(hn_drake.neck_rules.YAW_PASSIVE)")
+        rec["rule"] = (f"{yaw}: the human's passive yaw peak, {YAW_PASSIVE.peak_db} dB at "
+                       f"{YAW_PASSIVE.peak_hz} Hz (Peng, Hain & Peterson 1996), on the "
+                       f"head's yaw inertia {_yaw_inertia_kg_m2(base):.5f} kg m^2: the "
+                       f"joint's zeta {YAW_PASSIVE.joint_damping_ratio}, f_n "
+                       f"{YAW_PASSIVE.joint_natural_frequency_hz} Hz, calibrated on the "
+                       "whole passive plant (hn_drake.neck_rules.YAW_PASSIVE)")
     elif yaw_source == "roll_ratio" and (ref in rec["stiffness_nm_per_rad"]
                                          or ref in rec["damping_nms_per_rad"]):
         rec["stiffness_nm_per_rad"][yaw] = YAW_RULE.ratio * k[ref]
