@@ -8,6 +8,11 @@ identifiability in its record; then data/fitted/comparison.csv
 B1EC, in or out of sample).
 
     python analysis/ship_fits.py --from runs/joint [--names muscle_human,pid_human]
+        [--room-ratios 0.9,0.85,0.8]
+
+With ``--room-ratios``, a configuration none of whose seeds passes is shipped from its
+seeds' archives under those ever tighter linear drive bounds
+(``shipping.ship_within_drives``).
 """
 
 from __future__ import annotations
@@ -19,13 +24,16 @@ from pathlib import Path
 import pandas as pd
 
 from hn_drake.analysis.human_fit import FITTED_DIR, HUMAN_CONFIGURATIONS
-from hn_drake.analysis.shipping import comparison_rows, ship_best
+from hn_drake.analysis.shipping import comparison_rows, ship_within_drives
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--from", dest="src", type=Path)
     ap.add_argument("--names", default=",".join(HUMAN_CONFIGURATIONS))
+    ap.add_argument("--room-ratios", default="",
+                    help="comma-separated tighter drive bounds to select from the archives "
+                         "where no seed's best passes (e.g. 0.9,0.85,0.8)")
     ap.add_argument("--comparison-only", action="store_true",
                     help="only write comparison.csv from the shipped records")
     args = ap.parse_args(argv)
@@ -37,10 +45,11 @@ def main(argv=None) -> int:
                          and d.name[len(base) + 2:].isdigit())
         if not folders:
             raise SystemExit(f"{name}: no finished fit of {base} in {args.src}")
-        data = ship_best(name, folders)
+        ratios = [float(r) for r in args.room_ratios.split(",") if r]
+        data = ship_within_drives(name, folders, ratios)
         if data.get("shipped") is False:
             print(f"{name}: NOT shipped (the shipped record kept): no seed runs every "
-                  f"standard experiment within its joint limits: {data['rejected_seeds']}")
+                  f"standard experiment within its joint limits: {data['steps']}")
             continue
         fit = data["provenance"]["fits"][0]
         print(f"{name}: from seed {fit['seed']} (objective {fit['objective']:.4g}, "

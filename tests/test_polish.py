@@ -134,3 +134,39 @@ def test_a_candidate_is_selected_within_a_tighter_drive_bound(tmp_path, monkeypa
         select_within_drives(fit, 0.9, tmp_path / "none")
     with pytest.raises(FileExistsError):
         select_within_drives(fit, 1.1, tmp_path / "sel")
+
+
+def test_where_no_seed_passes_a_tighter_drive_bound_is_shipped(tmp_path, monkeypatch):
+    """``ship_within_drives``: every seed's best fails a drive in the (faked) simulation;
+    the archives' best candidates under the next bound pass and are shipped, the record
+    saying which bound and what was passed over; where nothing passes, nothing is written
+    and the steps are said."""
+    import hn_drake.analysis.human_fit as hfit
+    import hn_drake.analysis.shipping as hf
+    import hn_drake.analysis.standard_experiments as se
+
+    dirs = []
+    for seed in (1, 2):
+        d = tmp_path / f"muscle_s{seed}"
+        FitRun(FitSpec(config="muscle", sets=["latec"]), d, budget=2, popsize=2,
+               seed=seed).run()
+        dirs.append(d)
+    monkeypatch.setattr(hf, "identifiability_record", lambda record: {"stub": True})
+    monkeypatch.setattr(hfit, "time_domain_check", lambda spec, p: {"objective": 1.0})
+
+    def fake(name, duration_s=60.0, stop_at_first_failure=False):
+        ok = "_room" in name  # a seed's own best fails, a selection passes
+        return [{"experiment": "stop_and_go", "bounded": ok,
+                 "warnings": "" if ok else "joint(s) ['upper_pitch'] left their SDF limits"}]
+
+    monkeypatch.setattr(se, "standard_experiments", fake)
+    data = hf.ship_within_drives("muscle_human", dirs, [10.0], out=tmp_path / "fitted")
+    steps = data["provenance"]["drive_selection"]["steps"]
+    assert [s["bound"] for s in steps] == ["each fit's own", 10.0]
+    assert len(steps[0]["rejected"]) == 2 and steps[1]["rejected"] == []
+    assert (tmp_path / "muscle_s1_room10" / "best.json").is_file()
+    monkeypatch.setattr(se, "standard_experiments", lambda *a, **k: [
+        {"experiment": "posture", "bounded": False, "warnings": "left"}])
+    none = hf.ship_within_drives("muscle_human", dirs, [10.0], out=tmp_path / "none")
+    assert none["shipped"] is False and len(none["steps"]) == 2
+    assert not (tmp_path / "none").exists()

@@ -111,10 +111,54 @@ def select_within_drives(folder: str | Path, max_room_ratio: float, out: str | P
         "selection": {"from": folder.name, "eval": int(row["eval"]),
                       "max_drive_room_ratio": max_room_ratio,
                       "drive_room_ratio": float(row["room"]),
-                      "fit_best_objective": best["objective"]}}
+                      "fit_best_objective": best["objective"]},
+        # a polish of the selection keeps within its bound (``polish`` reads it)
+        "drive_room_ratio": min(max_room_ratio, best.get("drive_room_ratio", max_room_ratio))}
     out.mkdir(parents=True, exist_ok=False)  # never over a folder a user made
     (out / "best.json").write_text(json.dumps(sel, indent=2) + "\n")
     return sel
+
+
+def ship_within_drives(name: str, fit_dirs: list[str | Path], room_ratios: list[float],
+                       out: Path = FITTED_DIR, duration_s: float = 60.0) -> dict:
+    """Where no seed's best runs every standard experiment (``ship_best``), the best
+    candidates of the seeds' archives under ever tighter linear drive bounds
+    (``select_within_drives``, each bound of ``room_ratios`` in turn, folders
+    <seed>_room<ratio> beside the fits, reused where they exist): the first bound at which
+    one passes ships it (``ship_best`` over that bound's selections), its record saying
+    which bound and what each tighter step passed over.  The linear check is a screen and
+    the simulation the test: a fit presses its best against the screen's bound, and where
+    the linear loop under-predicts a joint (measured: ``muscle_uneck_his``'s upper pitch
+    on the stop-and-go, up to 2.2 deg above the prediction when its lower pitch swings by
+    25 deg) the candidate at the bound leaves its limit in the simulation."""
+    fit_dirs = [Path(d) for d in fit_dirs]
+    data = ship_best(name, fit_dirs, out=out, duration_s=duration_s)
+    steps = [{"bound": "each fit's own", "rejected": data.get("rejected_seeds", [])}]
+    for ratio in room_ratios:
+        if data.get("shipped") is not False:
+            break
+        selections = []
+        for d in fit_dirs:
+            sel = d.parent / f"{d.name}_room{ratio:g}"
+            try:
+                if not (sel / "best.json").is_file():
+                    select_within_drives(d, ratio, sel)
+                selections.append(sel)
+            except InputError:  # no candidate of this seed within the bound
+                continue
+        if not selections:
+            continue
+        data = ship_best(name, selections, out=out, duration_s=duration_s)
+        steps.append({"bound": ratio, "rejected": data.get("rejected_seeds", [])})
+    if data.get("shipped") is False:
+        return {"name": name, "shipped": False, "steps": steps}
+    data["provenance"]["drive_selection"] = {
+        "why": "no seed's best ran every standard experiment within its joint limits; the "
+               "best archive candidate under a tighter linear drive bound did "
+               "(hn_drake.analysis.shipping.ship_within_drives)",
+        "steps": steps, "seeds": [d.name for d in fit_dirs]}
+    (Path(out) / f"{name}.json").write_text(json.dumps(data, indent=2) + "\n")
+    return data
 
 
 def identifiability_record(record: dict) -> dict:
