@@ -29,9 +29,13 @@ the drives' 0.1-0.5 g (``bench/drive_check.md`` compares the prediction with the
 simulated drives): where the neck nears its limits the linear deflection exceeds the
 simulated one by up to 1.5x, so the fit rejects only a prediction beyond
 ``REJECT_RATIO`` of the room to the limit (a loop that drifts, not one that nears it).
-It is a screen, not the test: for ``muscle_uneck_his`` (its integrators, a 53 s mode)
-candidates predicted within their limits (ratio 0.98) still leave the upper pitch limit
-on the simulated stop-and-go (measured; ``shipping.select_within_drives``).
+It is a screen, not the test: a fit presses its best against the bound, and where the
+linear loop under-predicts a joint the candidate at the bound leaves that limit in the
+simulation (measured: ``muscle_uneck_his`` seed 1 of round 9, fitted with a bound of 1.0,
+predicted 0.997 from the start posture; its simulated stop-and-go upper pitch runs up to
+2.2 deg above the prediction while the lower pitch swings by 25 deg, and reaches the 20
+deg limit).  ``shipping.ship_within_drives`` then ships the best archive candidate under
+a tighter bound that passes the simulated drives.
 """
 
 from __future__ import annotations
