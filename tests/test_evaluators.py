@@ -54,6 +54,24 @@ def test_the_points_pin_what_they_see_and_nothing_else():
     assert 0.0 < r["sigma_decades"]["tx1"] < 0.1 and r["evaluations"] == 5
 
 
+def test_the_information_is_taken_at_the_configurations_own_values():
+    """pid_human's search bounds scale with its (soft, fitted) neck, so a fit's start
+    clips its lower-pitch kd (1.05) to 0.123; the information must be taken at the
+    record's values, not at that start (last round's pid_human entry was)."""
+    import json
+
+    from hn_drake.analysis.human_fit import FITTED_DIR, FitSpec
+    from hn_drake.analysis.identifiability import fisher_information
+
+    rec = json.loads((FITTED_DIR / "pid_human.json").read_text())["parameters"]
+    spec = FitSpec(config="pid_human", sets=["latec", "b8ec"], neck=True)
+    clipped = [n for n in rec if spec.defaults[n] != pytest.approx(rec[n], rel=1e-9)]
+    assert clipped, "no clipped start: the test no longer tests the difference"
+    r = fisher_information("pid_human", ["latec", "b8ec"], names=clipped[:1],
+                           step_decades=0.01)
+    assert r["values"][clipped[0]] == pytest.approx(rec[clipped[0]], rel=1e-9)
+
+
 def test_a_paired_bootstrap_tells_a_real_difference_from_the_digitisation():
     """Two hypotheses' point errors: one on the points, one 0.1 decade off everywhere, and
     a third equal to the first: the bootstrap within the points' accuracy calls the first

@@ -71,10 +71,17 @@ def fisher_information(config: str, sets: list[str], names: list[str] | None = N
     "correlation", "eigen": [(eigenvalue, {name: component})], "residual_rms",
     "evaluations"}."""
     from hn_drake.analysis.human_fit import FitSpec
+    from hn_drake.resolve import resolve
 
     spec = FitSpec(config=config, sets=list(sets), neck=True, names=list(names or []))
     names = list(spec.names)  # checked against the configuration's parameters there
-    theta = {n: float((values or {}).get(n, spec.defaults[n])) for n in names}
+    # the configuration's own values, not FitSpec's start (clipped to the search bounds,
+    # which a family may scale with the plant: pid_human's softer neck bounds its lower
+    # pitch kd at 0.123 where its fitted value is 1.05)
+    r = resolve(config)
+    tun = r.cns.controller.tunable(r.plant)
+    own = {n: (float(tun[n].value) if n in tun else spec.defaults[n]) for n in names}
+    theta = {n: float((values or {}).get(n, own[n])) for n in names}
     r0 = residuals(config, theta, sets, evaluator)
     J = np.empty((r0.size, len(names)))
     for j, n in enumerate(names):
