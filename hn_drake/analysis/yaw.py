@@ -34,6 +34,7 @@ import pandas as pd
 
 from hn_drake.analysis.frf import multisine_frf
 from hn_drake.errors import InputError
+from hn_drake.neck_rules import PENG_1996_PASSIVE_PEAK_DB, PENG_1996_PASSIVE_PEAK_HZ
 from hn_drake.perturbation import MultisineSpec
 
 
@@ -58,9 +59,12 @@ _REVISITED = ("'Mechanisms controlling human head stabilization during random ro
 #: studies) whose closed loop "closely fit[s] human data": model results, not measurements.
 YAW_FACTS: dict[str, YawFact] = {
     "passive_resonance_hz": YawFact(
-        2.1, "Hz", _PENG_1996,
-        "head-neck mechanics without reflexes under trunk yaw: second-order, underdamped"),
-    "passive_peak_db": YawFact(5.2, "dB", _PENG_1996, "the resonant peak of the same"),
+        PENG_1996_PASSIVE_PEAK_HZ, "Hz", _PENG_1996,
+        "head-neck mechanics without reflexes under trunk yaw: second-order, underdamped; "
+        "an INPUT since round 9: the fitted necks' yaw joint is calibrated to it "
+        "(hn_drake.neck_rules.YAW_PASSIVE), so it no longer validates them"),
+    "passive_peak_db": YawFact(PENG_1996_PASSIVE_PEAK_DB, "dB", _PENG_1996,
+                               "the resonant peak of the same (an input too, as above)"),
     "ccr_damping_fraction": YawFact(
         0.07, "1", _PENG_1996, "the cervicocollic reflex alone damps the response ~7 %"),
     "vcr_damping_fraction": YawFact(
