@@ -264,6 +264,12 @@ YAW_SOURCES: tuple[str, ...] = ("passive_resonance", "roll_ratio")
 YAW_SOURCE = "passive_resonance"
 
 
+def recorded_yaw_source(record: dict) -> str:
+    """The yaw source a fit's record (best.json, a checkpoint's settings) says it used; a
+    record made before the choice used the roll ratio."""
+    return record.get("yaw_source", "roll_ratio")
+
+
 def yaw_from_roll(stiffness_nm_per_rad: Sequence[float], damping_nms_per_rad: Sequence[float],
                   rule: YawRule = YAW_RULE) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """(stiffness, damping) per joint (``NECK_JOINTS`` order) with the yaw joint set by the

@@ -60,18 +60,24 @@ def test_the_polish_needs_a_finished_linear_fit(tmp_path):
         polish_fit(tmp_path)
 
 
-def test_only_a_fit_that_runs_the_standard_experiments_is_shipped(tmp_path, monkeypatch):
-    """ship_best passes over a seed whose drive leaves the joint limits, ships the next
-    one with the reason in its record, and writes nothing where no seed passes."""
-    import hn_drake.analysis.shipping as hf
-    import hn_drake.analysis.standard_experiments as se
-
+def _two_tiny_fits(tmp_path) -> list:
+    """Two 2-evaluation LatEC fits of ``muscle`` (seeds 1, 2) in tmp_path/muscle_s<seed>."""
     dirs = []
     for seed in (1, 2):
         d = tmp_path / f"muscle_s{seed}"
         FitRun(FitSpec(config="muscle", sets=["latec"]), d, budget=2, popsize=2,
                seed=seed).run()
         dirs.append(d)
+    return dirs
+
+
+def test_only_a_fit_that_runs_the_standard_experiments_is_shipped(tmp_path, monkeypatch):
+    """ship_best passes over a seed whose drive leaves the joint limits, ships the next
+    one with the reason in its record, and writes nothing where no seed passes."""
+    import hn_drake.analysis.shipping as hf
+    import hn_drake.analysis.standard_experiments as se
+
+    dirs = _two_tiny_fits(tmp_path)
     best_first = min(dirs, key=lambda d: json.loads((d / "best.json").read_text())[
         "objective"])
     monkeypatch.setattr(hf, "identifiability_record", lambda record: {"stub": True})
@@ -145,12 +151,7 @@ def test_where_no_seed_passes_a_tighter_drive_bound_is_shipped(tmp_path, monkeyp
     import hn_drake.analysis.shipping as hf
     import hn_drake.analysis.standard_experiments as se
 
-    dirs = []
-    for seed in (1, 2):
-        d = tmp_path / f"muscle_s{seed}"
-        FitRun(FitSpec(config="muscle", sets=["latec"]), d, budget=2, popsize=2,
-               seed=seed).run()
-        dirs.append(d)
+    dirs = _two_tiny_fits(tmp_path)
     monkeypatch.setattr(hf, "identifiability_record", lambda record: {"stub": True})
     monkeypatch.setattr(hfit, "time_domain_check", lambda spec, p: {"objective": 1.0})
 
@@ -165,6 +166,13 @@ def test_where_no_seed_passes_a_tighter_drive_bound_is_shipped(tmp_path, monkeyp
     assert [s["bound"] for s in steps] == ["each fit's own", 10.0]
     assert len(steps[0]["rejected"]) == 2 and steps[1]["rejected"] == []
     assert (tmp_path / "muscle_s1_room10" / "best.json").is_file()
+    # a seed's own best passes: shipped as it is, no selection claimed in its record
+    monkeypatch.setattr(se, "standard_experiments", lambda *a, **k: [
+        {"experiment": "stop_and_go", "bounded": True, "warnings": ""}])
+    direct = hf.ship_within_drives("muscle_human", dirs, [10.0], out=tmp_path / "direct")
+    assert "drive_selection" not in direct["provenance"]
+    assert "drive_selection" not in json.loads(
+        (tmp_path / "direct" / "muscle_human.json").read_text())["provenance"]
     monkeypatch.setattr(se, "standard_experiments", lambda *a, **k: [
         {"experiment": "posture", "bounded": False, "warnings": "left"}])
     none = hf.ship_within_drives("muscle_human", dirs, [10.0], out=tmp_path / "none")

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from hn_drake.analysis.fit_neck import neck_record, split_parameters
 from hn_drake.errors import InputError
+from hn_drake.neck_rules import recorded_yaw_source
 
 #: Fitted configuration -> (base configuration, fitted files in data/fitted merged in order)
 HUMAN_CONFIGURATIONS = {
@@ -43,7 +44,7 @@ def fitted_record(name: str, base: str, fits: list[dict]) -> dict:
             raise InputError(f"{name}: fit of {f['config']!r}, expected {base!r}")
     params, neck = split_parameters({k: v for f in fits for k, v in f["parameters"].items()})
     # the yaw joint as the fit had it (a fit recorded before the choice: the roll ratio)
-    yaw_sources = {f.get("yaw_source", "roll_ratio") for f in fits}
+    yaw_sources = {recorded_yaw_source(f) for f in fits}
     if len(yaw_sources) > 1:
         raise InputError(f"{name}: fits made with different yaw sources {sorted(yaw_sources)}")
     yaw_source, = yaw_sources

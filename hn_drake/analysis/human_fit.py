@@ -65,7 +65,7 @@ from hn_drake.analysis.human_experiment import (  # noqa: F401 (re-exported)
 )
 from hn_drake.analysis.run_folder import RunFolder
 from hn_drake.errors import InputError
-from hn_drake.neck_rules import YAW_SOURCE
+from hn_drake.neck_rules import YAW_SOURCE, recorded_yaw_source
 from hn_drake.neck_sets import FITTED_DIR  # noqa: F401 (re-exported: the shipped records)
 from hn_drake.perturbation import MultisineSpec
 
@@ -408,7 +408,7 @@ class FitRun:
             saved = {k: v for k, v in self._settings().items() if k != "budget"}
             folder.check_settings(state, saved)
             # a checkpoint made before the choice set a fitted neck's yaw by the roll ratio
-            fit_yaw = state.get("settings", {}).get("yaw_source", "roll_ratio")
+            fit_yaw = recorded_yaw_source(state.get("settings", {}))
             if self.spec.neck and fit_yaw != YAW_SOURCE:
                 raise InputError(f"--resume: the checkpoint ({folder.checkpoint}) set the "
                                  f"neck's yaw by {fit_yaw!r}, this code by {YAW_SOURCE!r} "

@@ -83,9 +83,9 @@ def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
     if "polish" in best and not again:
         return best["polish"]
     previous = best.get("polish", {})  # the whole chain of earlier polishes
-    from hn_drake.neck_rules import YAW_SOURCE
+    from hn_drake.neck_rules import YAW_SOURCE, recorded_yaw_source
 
-    fit_yaw = best.get("yaw_source", "roll_ratio")  # (a fit recorded before the choice)
+    fit_yaw = recorded_yaw_source(best)
     if fit_yaw != YAW_SOURCE and any(n.startswith("neck_") for n in best["parameters"]):
         raise InputError(f"{folder}: the fit set its neck's yaw by {fit_yaw!r}, this code by "
                          f"{YAW_SOURCE!r} (hn_drake.neck_rules.YAW_SOURCE): its objective "

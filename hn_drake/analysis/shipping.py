@@ -152,6 +152,8 @@ def ship_within_drives(name: str, fit_dirs: list[str | Path], room_ratios: list[
         steps.append({"bound": ratio, "rejected": data.get("rejected_seeds", [])})
     if data.get("shipped") is False:
         return {"name": name, "shipped": False, "steps": steps}
+    if len(steps) == 1:  # a seed's own best passed: no selection to record
+        return data
     data["provenance"]["drive_selection"] = {
         "why": "no seed's best ran every standard experiment within its joint limits; the "
                "best archive candidate under a tighter linear drive bound did "
