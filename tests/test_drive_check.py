@@ -131,6 +131,15 @@ def test_a_slow_mode_shifts_the_drive_by_the_start_posture():
     assert from_start > 1.2 * from_settled
     sg, = drive_margins(lin, ["stop_and_go"])
     assert sg["room_ratio"] >= from_start - 1e-12
+    # the reported margin is the start posture's, nearer the limit than the settled one's
+    lo, hi_all = (np.asarray(v, float) for v in lin.info["neck_q_limits_rad"])
+
+    def margin(q):
+        return float(np.minimum(q - lo, hi_all - q).min())
+
+    m_start = margin(predicted_neck_angles(lin, "stop_and_go", baseline_rad=start))
+    m_settled = margin(predicted_neck_angles(lin, "stop_and_go"))
+    assert m_start < m_settled and sg["margin_rad"] == pytest.approx(m_start, abs=1e-12)
 
 
 def test_a_tighter_room_ratio_rejects_what_the_default_keeps(muscle_loop):
