@@ -150,3 +150,42 @@ def test_a_tighter_room_ratio_rejects_what_the_default_keeps(muscle_loop):
     reason = loop_rejection(muscle_loop, {}, 1.0 + 1e-6, reject_ratio=0.1)
     assert reason.startswith("drifts on the") and "> 0.1" in reason
     assert 0.1 < flat["drive_room_ratio"] < REJECT_RATIO
+
+
+def test_a_drive_rejection_is_graded_and_ranked_after_every_feasible_candidate():
+    """CMA-ES ranks what it is told: a candidate only the drive check rejects scores in
+    [DRIVE_REJECTED_SCORE, PENALTY), rising with how far it exceeds the bound, so a less
+    infeasible one ranks first and every feasible one before both; a failure keeps
+    PENALTY.  ``muscle`` (its worst drive ~0.55 of its room) under bounds of 0.2 and 0.4:
+    both rejected, the tighter scored higher, and the polish's residuals are still there
+    for it (``keep_drive_rejected``)."""
+    from hn_drake.analysis.human_fit import (
+        DRIVE_REJECTED_SCORE,
+        PENALTY,
+        FitSpec,
+        candidate_evaluation,
+        candidate_objective,
+        rejected_score,
+    )
+
+    assert rejected_score(1e-9) == pytest.approx(DRIVE_REJECTED_SCORE)
+    assert rejected_score(0.1) < rejected_score(1.0) < rejected_score(1e6) < PENALTY
+    scores = {}
+    for bound in (REJECT_RATIO, 0.4, 0.2):
+        spec = FitSpec(config="muscle", sets=["latec"], evaluator="linear",
+                       drive_room_ratio=bound)
+        scores[bound], err, flat = candidate_objective(spec, spec.decode(spec.x0()))
+        if bound < 0.5:
+            assert err.startswith("drifts on the"), err
+            assert scores[bound] == pytest.approx(rejected_score(flat["drive_room_ratio"]
+                                                                  - bound))
+            kept, why, _ = candidate_evaluation(spec, spec.decode(spec.x0()),
+                                                keep_drive_rejected=True)
+            # the same objective as without the bound, to the linear evaluator's warm-start
+            # reproducibility (measured 1.5e-9 relative; hn_drake.analysis.polish)
+            assert why == err and kept == pytest.approx(scores[REJECT_RATIO], rel=1e-6)
+            assert candidate_evaluation(spec, spec.decode(spec.x0()))[0] is None
+    assert scores[REJECT_RATIO] < 50.0 < DRIVE_REJECTED_SCORE < scores[0.4] < scores[0.2]
+    spec = FitSpec(config="muscle", sets=["latec"], evaluator="linear")
+    broken = spec.decode(spec.x0()) | {spec.names[0]: float("nan")}
+    assert candidate_objective(spec, broken)[0] == PENALTY

@@ -3,6 +3,7 @@ CMA-ES best, the CMA-ES record kept, a second polish a no-op, a time-domain fit 
 
 import json
 
+import numpy as np
 import pytest
 
 from hn_drake.analysis.human_fit import FitRun, FitSpec
@@ -178,3 +179,27 @@ def test_where_no_seed_passes_a_tighter_drive_bound_is_shipped(tmp_path, monkeyp
     none = hf.ship_within_drives("muscle_human", dirs, [10.0], out=tmp_path / "none")
     assert none["shipped"] is False and len(none["steps"]) == 2
     assert not (tmp_path / "none").exists()
+
+
+def test_the_polish_meets_the_drive_bound_as_a_smooth_penalty_inside_the_hard_one():
+    """The least-squares polish's drive residual is nil up to the bound less its margin
+    and rises linearly beyond (a wall would stop the trust region, round 9's ``pid``
+    seeds 2 and 3); its optimum's excess, slope / (2 x weight), stays inside the margin
+    for a slope up to 100 objective units per unit ratio, so the hard check passes it."""
+    from hn_drake.analysis.polish import (
+        DRIVE_PENALTY_MARGIN,
+        DRIVE_PENALTY_WEIGHT,
+        drive_penalty,
+    )
+
+    bound = 1.25
+    assert drive_penalty(None, bound) == 0.0
+    assert drive_penalty(bound - 2 * DRIVE_PENALTY_MARGIN, bound) == 0.0
+    beyond = drive_penalty(bound, bound)
+    assert beyond ** 2 == pytest.approx(DRIVE_PENALTY_WEIGHT * DRIVE_PENALTY_MARGIN ** 2)
+    assert drive_penalty(bound + 0.1, bound) > beyond
+    # a 1-D model: objective falling with slope s as the ratio rises, plus the penalty
+    for s in (1.0, 10.0, 100.0):
+        ratio = np.linspace(bound - 0.05, bound + 0.05, 200001)
+        total = -s * ratio + np.array([drive_penalty(r, bound) ** 2 for r in ratio])
+        assert ratio[np.argmin(total)] <= bound + 1e-9, s

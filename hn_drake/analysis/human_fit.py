@@ -297,11 +297,38 @@ class FitSpec:
                 [float(np.log10(self.bounds[n][1])) for n in self.names])
 
 
+#: A candidate only the drive check rejects scores in [DRIVE_REJECTED_SCORE, PENALTY),
+#: graded by how far its deflection exceeds the bound (``rejected_score``): CMA-ES ranks
+#: every such candidate after every feasible one (a feasible objective is below 50 at
+#: the defaults of every hypothesis, measured) and the less infeasible first, so a search
+#: pressed against the drives is pushed back inside rather than told only "no".  Failed
+#: and unstable candidates keep PENALTY.
+DRIVE_REJECTED_SCORE = 0.5 * PENALTY
+
+
+def drive_excess(spec: FitSpec, flat: dict) -> float | None:
+    """How far a candidate's largest predicted deflection exceeds the fit's drive bound
+    [multiples of the room to a joint limit] (0 within it), or None where the drive check
+    did not run (off, a failure, an unstable loop)."""
+    ratio = flat.get("drive_room_ratio")
+    if ratio is None or not spec.drive_check:
+        return None
+    return max(0.0, float(ratio) - spec.drive_room_ratio)
+
+
+def rejected_score(excess: float) -> float:
+    """The score of a candidate the drive check rejects by ``excess`` > 0: rising from
+    DRIVE_REJECTED_SCORE towards PENALTY (``DRIVE_REJECTED_SCORE`` docstring)."""
+    return DRIVE_REJECTED_SCORE + (PENALTY - DRIVE_REJECTED_SCORE) * excess / (1.0 + excess)
+
+
 def candidate_evaluation(spec: FitSpec, params: dict[str, float],
-                         score=None) -> tuple[object, str, dict]:
+                         score=None, keep_drive_rejected: bool = False
+                         ) -> tuple[object, str, dict]:
     """One candidate as the fit evaluates it: (``score`` of its point errors, default
-    ``scalar_objective``, or None where it failed, scored non-finite or has an unstable
-    linearised loop; the reason; its flat Fevals with the spectral radius)."""
+    ``scalar_objective``, or None where it failed, scored non-finite, has an unstable
+    linearised loop or (unless ``keep_drive_rejected``: the polish's penalty) the drive
+    check rejects it; the reason; its flat Fevals with the spectral radius)."""
     score = scalar_objective if score is None else score
     try:
         res = evaluate(spec.config, params, spec.point_sets(), mode=spec.mode,
@@ -313,14 +340,18 @@ def candidate_evaluation(spec: FitSpec, params: dict[str, float],
         lin = res["signals"].get("linear_loop") if spec.evaluator == "linear" else None
         reason = "" if lin is None else loop_rejection(lin, flat, UNSTABLE_RADIUS,
                                                        spec.drive_check, spec.drive_room_ratio)
-        return (None if reason else value), reason, flat
+        kept = not reason or (keep_drive_rejected and drive_excess(spec, flat))
+        return (value if kept else None), reason, flat
     except Exception as e:  # noqa: BLE001 - a failed candidate is recorded, not hidden
         return None, f"{type(e).__name__}: {e}", {}
 
 
 def _objective(args) -> tuple[float, str, dict]:
     J, err, flat = candidate_evaluation(*args)
-    return (PENALTY, err, flat) if J is None else (J, "", flat)
+    if J is not None:
+        return J, "", flat
+    excess = drive_excess(args[0], flat)
+    return (rejected_score(excess) if excess else PENALTY), err, flat
 
 
 def time_domain_check(spec: FitSpec, params: dict[str, float]) -> dict:
@@ -340,8 +371,9 @@ STALL_MAX_SPREAD_DECADES = 0.05
 
 
 def candidate_objective(spec: FitSpec, params: dict[str, float]) -> tuple[float, str, dict]:
-    """One candidate as the fit scores it: (objective or PENALTY, the error if it failed
-    or its loop is unstable, its flat Fevals with the spectral radius)."""
+    """One candidate as the fit scores it: (objective, ``rejected_score`` where only the
+    drive check rejects it, or PENALTY; the error if it failed or was rejected; its flat
+    Fevals with the spectral radius)."""
     return _objective((spec, params))
 
 

@@ -49,6 +49,25 @@ GTOL = 1e-3
 #: the parameters' log10 norm.
 FTOL = XTOL = 1e-4
 METHODS = ("least_squares", "lbfgsb")
+#: The least-squares polish meets the drive check as a smooth exterior penalty, one more
+#: residual sqrt(DRIVE_PENALTY_WEIGHT) x (the deflection's excess over the bound less
+#: DRIVE_PENALTY_MARGIN), not as a wall: at a wall the trust region only shrinks (round 9:
+#: ``pid`` seeds 2 and 3 stopped on "xtol" with projected gradients 0.08 and 215).  The
+#: penalised optimum lies outside the shifted bound by ~ (dJ/d ratio) / (2 x weight):
+#: 5e-4 at a slope of 10 objective units per unit ratio, inside the 0.005 margin, so the
+#: result passes the hard check it is held to (``candidate_objective``) unless the slope
+#: exceeds 100.
+DRIVE_PENALTY_WEIGHT = 1e4
+DRIVE_PENALTY_MARGIN = 0.005
+
+
+def drive_penalty(ratio: float | None, bound: float) -> float:
+    """The least-squares polish's drive residual at a largest predicted deflection
+    ``ratio`` (None: no drive check) against the fit's ``bound`` (docstring above)."""
+    if ratio is None:
+        return 0.0
+    return float(np.sqrt(DRIVE_PENALTY_WEIGHT)
+                 * max(0.0, ratio - (bound - DRIVE_PENALTY_MARGIN)))
 
 
 def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
@@ -125,7 +144,15 @@ def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
                                              "gtol": GTOL})
         iterations, gradient = int(res.nit), _projected_gradient(res, lo, hi)
     else:
-        start = candidate_evaluation(spec, best["parameters"], score=objective_residuals)[0]
+        def residuals(params):
+            out, _, flat = candidate_evaluation(spec, params, score=objective_residuals,
+                                                keep_drive_rejected=True)
+            if out is None:
+                return None
+            ratio = flat.get("drive_room_ratio") if spec.drive_check else None
+            return np.append(out, drive_penalty(ratio, spec.drive_room_ratio))
+
+        start = residuals(best["parameters"])
         if start is None:
             raise InputError(f"{folder}: the fit's best does not evaluate today")
         size = start.size
@@ -133,7 +160,7 @@ def polish_fit(folder: str | Path, max_iter: int = 60, progress=None,
 
         def r(x):
             calls["n"] += 1
-            out = candidate_evaluation(spec, spec.decode(x), score=objective_residuals)[0]
+            out = residuals(spec.decode(x))
             # failed, unstable, or a point left the compared band: counted, and the
             # penalty's squared norm is PENALTY
             if out is None or out.size != size:
