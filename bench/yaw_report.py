@@ -26,7 +26,13 @@ import pandas as pd
 from hn_drake import Scenario, prepare, simulate
 from hn_drake.analysis.fit_neck import plant_with_neck
 from hn_drake.analysis.posture import summarize
-from hn_drake.analysis.yaw import ISSUE_SPEC, YAW_FACTS, YAW_SPEC, yaw_report
+from hn_drake.analysis.yaw import (
+    ISSUE_SPEC,
+    YAW_FACTS,
+    YAW_SPEC,
+    yaw_report,
+    yaw_weight_sweep,
+)
 from hn_drake.model import NeckModel
 from hn_drake.neck_rules import (
     PITCH_BOUNDS,
@@ -42,6 +48,10 @@ from hn_drake.plant import Q_INITIAL_RAD, PlantConfig
 from hn_drake.scenario import fitted_plant
 
 SHIPPED = ("muscle_human", "pid_human", "muscle_uneck_his_human")
+#: The MPC yaw weights swept on the shipped MPC configurations (one at a time; the
+#: configuration's own values among them: tz2 33.9, wz2 5.17 the paper's, vz 0 none).
+SWEEP = {"tz2": [33.9, 200.0, 1000.0, 3000.0], "wz2": [0.5, 5.17, 30.0],
+         "vz": [0.0, 10.0, 100.0, 1000.0]}
 DEFAULTS = ("passive", "muscle", "pid", "muscle_uneck_his", "his_hot_all")
 
 
@@ -95,6 +105,10 @@ def main(argv=None) -> None:
     t0 = time.time()
     timed = yaw_report(cases[:len(SHIPPED)], spec=spec, method="time")
     time_wall = time.time() - t0
+    t0 = time.time()
+    sweep = pd.concat([yaw_weight_sweep(c, SWEEP, spec) for c in SHIPPED if "pid" not in c],
+                      ignore_index=True)
+    sweep_wall = time.time() - t0
 
     paper = PlantConfig()
     q_eq = passive_posture_rad(paper)
@@ -135,7 +149,8 @@ def main(argv=None) -> None:
 
 Written by `python bench/yaw_report.py{' --issue-band' if args.issue_band else ''}`; every
 number below was measured by that run (linear yaw FRFs {lin_wall:.0f} s, simulated
-{time_wall:.0f} s, posture runs {post_wall:.0f} s wall on the machine that ran it).
+{time_wall:.0f} s, the yaw weight sweep {sweep_wall:.0f} s, posture runs {post_wall:.0f} s
+wall on the machine that ran it).
 
 ## Human yaw facts (`hn_drake.analysis.yaw.YAW_FACTS`)
 
@@ -175,6 +190,15 @@ retrieved).
 ({spec.period_s:g} s period, {spec.rms} rad/s^2 RMS, 3 periods, the first discarded)
 
 {_md_table(check)}
+
+## What the MPC's yaw terms can do (`yaw_weight_sweep`, linearised loop)
+
+One weight at a time on the shipped MPC configurations (their own neck): the upper yaw
+angle weight tz2 and rate weight wz2 of W, and the vestibular head-in-space yaw-rate
+weight vz. The human's closed loop (2.9 Hz, above the passive 2.1 Hz) needs a reflex that
+adds stiffness; an MPC term that could, would show a peak above the passive one here.
+
+{_md_table(sweep)}
 
 ## Posture with both pitch stiffnesses halved (`muscle`, 10 s, `Scenario.posture`)
 

@@ -123,3 +123,28 @@ def test_the_linear_yaw_response_is_the_simulated_one():
         assert lin.peak_hz == pytest.approx(sim.peak_hz, abs=0.03)
         assert lin.peak_db == pytest.approx(sim.peak_db, abs=0.15)
         assert lin.low_frequency_gain == pytest.approx(sim.low_frequency_gain, abs=0.005)
+
+
+def test_the_mpcs_yaw_terms_move_its_resonance_the_way_their_physics_says():
+    """``muscle_human``'s MPC lowers the passive yaw resonance (its torque partly cancels
+    the spring: 1.11 Hz against the neck's passive 2.10): a heavier yaw angle weight
+    ``tz2`` gives back the spring and the peak rises toward the passive one but not past
+    it (measured 1.80 Hz at 200, 1.97 at 1,000), a vestibular yaw-rate weight ``vz``
+    damps head-in-space yaw and the peak falls and flattens (0.81 Hz / 0.64 dB at 10).
+    A sign error in either term (an anti-damping ``vz``, a ``tz2`` pulling away from the
+    joint's rest) moves a peak the other way; the head follows the trunk at low
+    frequency throughout (no head-in-space hold: eyes closed)."""
+    from hn_drake.analysis.yaw import yaw_weight_sweep
+    from hn_drake.errors import InputError
+    from hn_drake.neck_rules import PENG_1996_PASSIVE_PEAK_HZ
+
+    t = yaw_weight_sweep("muscle_human", {"tz2": [33.9, 1000.0], "vz": [10.0]})
+    own, stiff, damped = (t.iloc[i] for i in range(3))
+    assert own.peak_hz < 0.7 * PENG_1996_PASSIVE_PEAK_HZ
+    assert own.peak_hz + 0.5 < stiff.peak_hz < PENG_1996_PASSIVE_PEAK_HZ + 0.05
+    assert damped.peak_hz < own.peak_hz and damped.peak_db < own.peak_db - 0.3
+    assert np.allclose(t.low_frequency_gain, 1.0, atol=0.05)
+    with pytest.raises(InputError, match="unknown yaw weight"):
+        yaw_weight_sweep("muscle_human", {"tx2": [1.0]})
+    with pytest.raises(InputError, match="has no MPC"):
+        yaw_weight_sweep("pid", {"tz2": [1.0]})

@@ -284,3 +284,42 @@ def yaw_report(configs: Sequence, plants: dict | None = None,
             "max_tau_yaw_nm": r.max_tau_yaw_nm, "solver_failures": r.solver_failures,
         })
     return pd.DataFrame(rows)
+
+
+#: The MPC's yaw terms a sweep may move: the upper neck's yaw angle and rate weights of W
+#: (``tz2``, ``wz2``) and the vestibular head-in-space yaw-rate weight (``vz``).
+YAW_WEIGHTS = ("tz2", "wz2", "vz")
+
+
+def yaw_weight_sweep(config: str, values: dict[str, Sequence[float]],
+                     spec: MultisineSpec = YAW_SPEC) -> pd.DataFrame:
+    """The linearised head-in-space yaw of the MPC configuration ``config`` (on its own,
+    fitted, neck) with one yaw weight at a time (``YAW_WEIGHTS``) set to each of
+    ``values[name]``, the others the configuration's: a row each (weight, value, peak
+    frequency and height, low-frequency gain).  What the MPC's yaw terms can do to the
+    resonance (VALIDATION facts only: nothing here is fitted)."""
+    from hn_drake.controllers.mpc import MpcConfig
+    from hn_drake.resolve import resolve
+
+    unknown = sorted(set(values) - set(YAW_WEIGHTS))
+    if unknown:
+        raise InputError(f"unknown yaw weight(s) {unknown}; valid: {list(YAW_WEIGHTS)}")
+    r = resolve(config)
+    mpc = r.cns.controller
+    if not isinstance(mpc, MpcConfig):
+        raise InputError(f"configuration {config!r} has no MPC ({type(mpc).__name__}): "
+                         "its yaw weights cannot be swept")
+    rows = []
+    for name, vals in values.items():
+        for v in vals:
+            if name == "vz":
+                vest = dict(mpc.vestibular_weights or {}) | {"vz": float(v)}
+                c = dataclasses.replace(mpc, vestibular_weights=vest)
+            else:
+                c = dataclasses.replace(mpc, weights=dict(mpc.weights) | {name: float(v)})
+            y = linear_yaw_response(dataclasses.replace(r.cns, controller=c), r.plant, spec)
+            rows.append({"config": config, "weight": name, "value": float(v),
+                         "peak_hz": y.peak_hz, "peak_db": y.peak_db,
+                         "peak_in_band": y.peak_in_band,
+                         "low_frequency_gain": y.low_frequency_gain})
+    return pd.DataFrame(rows)
