@@ -73,6 +73,10 @@ def parser() -> ArgumentParser:
                          "this multiple of its room to a joint limit (default "
                          "hn_drake.analysis.drive_check.REJECT_RATIO, a screen for drift; "
                          "1.0: within the limits as the linear loop predicts them)")
+    ap.add_argument("--hard-drive-rule", action="store_true",
+                    help="score a candidate the drive check rejects like any failure (the "
+                         "rule before round 10) instead of graded by how far it exceeds "
+                         "the bound (hn_drake.analysis.human_fit.rejected_score)")
     ap.add_argument("--workers", type=positive_int, default=1, help="local processes")
     ap.add_argument("--dask", default=None, help="Dask scheduler address (tcp://host:port)")
     ap.add_argument("--resume", action="store_true",
@@ -101,6 +105,7 @@ def _run(args) -> int:
                    mode=args.mode, neck=args.fit_neck,
                    neck_set=args.neck, evaluator=args.evaluator,
                    drive_check=not args.no_drive_check,  # checked before writing
+                   drive_graded=not args.hard_drive_rule,
                    **({} if args.drive_room_ratio is None
                       else {"drive_room_ratio": args.drive_room_ratio}))
     run = FitRun(spec, args.out, budget=args.budget, popsize=args.popsize,

@@ -186,6 +186,11 @@ def test_a_drive_rejection_is_graded_and_ranked_after_every_feasible_candidate()
             assert why == err and kept == pytest.approx(scores[REJECT_RATIO], rel=1e-6)
             assert candidate_evaluation(spec, spec.decode(spec.x0()))[0] is None
     assert scores[REJECT_RATIO] < 50.0 < DRIVE_REJECTED_SCORE < scores[0.4] < scores[0.2]
+    # the rule before round 10 kept as an option (fit --hard-drive-rule): no grading
+    hard = FitSpec(config="muscle", sets=["latec"], evaluator="linear",
+                   drive_room_ratio=0.4, drive_graded=False)
+    J, err, _ = candidate_objective(hard, hard.decode(hard.x0()))
+    assert J == PENALTY and err.startswith("drifts on the")
     spec = FitSpec(config="muscle", sets=["latec"], evaluator="linear")
     broken = spec.decode(spec.x0()) | {spec.names[0]: float("nan")}
     assert candidate_objective(spec, broken)[0] == PENALTY

@@ -237,6 +237,10 @@ class FitSpec:
     #: limits as the linear loop predicts them, for a loop the screen lets through and
     #: the simulated drives do not)
     drive_room_ratio: float = REJECT_RATIO
+    #: how CMA-ES scores a candidate only the drive check rejects: graded by its excess
+    #: (``rejected_score``) or, False, PENALTY like any failure (the rule of the fits
+    #: before round 10: the same feasible set and objective, another search)
+    drive_graded: bool = True
 
     def plant(self):
         from hn_drake.plant import PlantConfig
@@ -350,7 +354,7 @@ def _objective(args) -> tuple[float, str, dict]:
     J, err, flat = candidate_evaluation(*args)
     if J is not None:
         return J, "", flat
-    excess = drive_excess(args[0], flat)
+    excess = drive_excess(args[0], flat) if args[0].drive_graded else None
     return (rejected_score(excess) if excess else PENALTY), err, flat
 
 
@@ -419,6 +423,8 @@ class FitRun:
         out = {"spec": spec, "drive_check": spec.pop("drive_check"), "budget": self.budget,
                "popsize": self.popsize, "sigma0": self.sigma0, "seed": self.seed}
         ratio = spec.pop("drive_room_ratio")
+        if not spec.pop("drive_graded"):  # (absent: graded, the default since round 10)
+            out["drive_graded"] = False
         if ratio != REJECT_RATIO:  # (absent: the default, as in a checkpoint before it)
             out["drive_room_ratio"] = ratio
         out["yaw_source"] = YAW_SOURCE  # (``run`` refuses a checkpoint made with another)
@@ -578,6 +584,7 @@ class FitRun:
                "evaluator": self.spec.evaluator, "stability": stability,
                "drive_check": self.spec.drive_check and self.spec.evaluator == "linear",
                "drive_room_ratio": self.spec.drive_room_ratio,
+               "drive_rule": "graded" if self.spec.drive_graded else "hard",
                "yaw_source": YAW_SOURCE,
                "stop": (stop or {}) | {"stall_generations": self.stall_generations,
                                        "stall_rtol": self.stall_rtol}}
