@@ -10,6 +10,7 @@ in the run folder.
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 from pathlib import Path
 
@@ -25,7 +26,9 @@ def main(argv=None) -> int:
     ap.add_argument("runs", type=Path, help="folder of <config>_s<seed> fit folders")
     ap.add_argument("out", type=Path)
     args = ap.parse_args(argv)
-    folders = sorted(p.parent for p in args.runs.glob("*_s*/best.json"))
+    # a ranking's fits only (<config>_s<seed>), not a drive selection's folders
+    folders = sorted(p.parent for p in args.runs.glob("*_s*/best.json")
+                     if re.fullmatch(r".+_s\d+", p.parent.name))
     if not folders:
         raise InputError(f"{args.runs}: no finished fit (<config>_s<seed>/best.json)")
     for src in folders:
