@@ -159,14 +159,17 @@ def test_a_drive_rejection_is_graded_and_ranked_after_every_feasible_candidate()
     PENALTY.  ``muscle`` (its worst drive ~0.55 of its room) under bounds of 0.2 and 0.4:
     both rejected, the tighter scored higher, and the polish's residuals are still there
     for it (``keep_drive_rejected``)."""
+    from hn_drake.analysis.drive_check import rejected_score as graded
     from hn_drake.analysis.human_fit import (
         DRIVE_REJECTED_SCORE,
         PENALTY,
         FitSpec,
         candidate_evaluation,
         candidate_objective,
-        rejected_score,
     )
+
+    def rejected_score(excess):
+        return graded(excess, DRIVE_REJECTED_SCORE, PENALTY)
 
     assert rejected_score(1e-9) == pytest.approx(DRIVE_REJECTED_SCORE)
     assert rejected_score(0.1) < rejected_score(1.0) < rejected_score(1e6) < PENALTY

@@ -125,7 +125,10 @@ def test_seeds_are_compared_on_what_the_points_see():
                          "parameters": [a, b, a, c]})
     agree = seed_agreement(fits).set_index(["config", "parameter"])["log10_spread_decades"]
     assert agree[("muscle", "wy2/ty1")] == 0.0 and agree[("muscle", "wx1/tx1")] == 0.0
-    assert agree[("x", "wx1/tx1")] == 1.0 and agree[("x", "neck_c_roll")] == 1.0
+    # one decade each, to rounding: log10(40) - log10(4) is 0.9999999999999999 in some
+    # numpy builds' log10
+    assert agree[("x", "wx1/tx1")] == pytest.approx(1.0, abs=1e-12)
+    assert agree[("x", "neck_c_roll")] == pytest.approx(1.0, abs=1e-12)
     assert ("muscle", "ty1") not in agree.index  # the scale itself: not seen, not compared
 
 

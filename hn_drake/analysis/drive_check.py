@@ -222,3 +222,20 @@ def loop_rejection(lin, flat: dict, unstable_radius: float, drive_check: bool = 
                 f"deflection is {worst['room_ratio']:.2f} x its room to the joint limit "
                 f"(> {reject_ratio}, hn_drake.analysis.drive_check)")
     return ""
+
+
+def room_excess(flat: dict, bound: float) -> float | None:
+    """How far a candidate's largest predicted deflection (``flat["drive_room_ratio"]``,
+    written by ``loop_rejection``) exceeds ``bound`` [multiples of the room to a joint
+    limit]: 0 within it, None where the check did not run (a failure, an unstable loop)."""
+    ratio = flat.get("drive_room_ratio")
+    return None if ratio is None else max(0.0, float(ratio) - bound)
+
+
+def rejected_score(excess: float, floor: float, ceiling: float) -> float:
+    """The fit's score of a candidate the drive check rejects by ``excess`` > 0: rising
+    from ``floor`` towards ``ceiling`` (a failure's penalty), so CMA-ES ranks every such
+    candidate after every feasible one and the less infeasible first: a search pressed
+    against the drives is pushed back inside rather than told only "no"."""
+    return floor + (ceiling - floor) * excess / (1.0 + excess)
+

@@ -34,7 +34,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hn_drake.analysis.drive_check import REJECT_RATIO, loop_rejection
+from hn_drake.analysis.drive_check import (
+    REJECT_RATIO,
+    loop_rejection,
+    rejected_score,
+    room_excess,
+)
 from hn_drake.analysis.fit_neck import (  # noqa: F401 (re-exported)
     NECK_BOUNDS,
     NECK_PARAMETER_JOINTS,
@@ -301,29 +306,15 @@ class FitSpec:
                 [float(np.log10(self.bounds[n][1])) for n in self.names])
 
 
-#: A candidate only the drive check rejects scores in [DRIVE_REJECTED_SCORE, PENALTY),
-#: graded by how far its deflection exceeds the bound (``rejected_score``): CMA-ES ranks
-#: every such candidate after every feasible one (a feasible objective is below 50 at
-#: the defaults of every hypothesis, measured) and the less infeasible first, so a search
-#: pressed against the drives is pushed back inside rather than told only "no".  Failed
-#: and unstable candidates keep PENALTY.
+#: A candidate only the drive check rejects scores in [DRIVE_REJECTED_SCORE, PENALTY)
+#: (``drive_check.rejected_score``; a feasible objective is below 50 at the defaults of
+#: every hypothesis, measured); failed and unstable candidates keep PENALTY.
 DRIVE_REJECTED_SCORE = 0.5 * PENALTY
 
 
 def drive_excess(spec: FitSpec, flat: dict) -> float | None:
-    """How far a candidate's largest predicted deflection exceeds the fit's drive bound
-    [multiples of the room to a joint limit] (0 within it), or None where the drive check
-    did not run (off, a failure, an unstable loop)."""
-    ratio = flat.get("drive_room_ratio")
-    if ratio is None or not spec.drive_check:
-        return None
-    return max(0.0, float(ratio) - spec.drive_room_ratio)
-
-
-def rejected_score(excess: float) -> float:
-    """The score of a candidate the drive check rejects by ``excess`` > 0: rising from
-    DRIVE_REJECTED_SCORE towards PENALTY (``DRIVE_REJECTED_SCORE`` docstring)."""
-    return DRIVE_REJECTED_SCORE + (PENALTY - DRIVE_REJECTED_SCORE) * excess / (1.0 + excess)
+    """``drive_check.room_excess`` of a candidate's Fevals under ``spec``'s check."""
+    return room_excess(flat, spec.drive_room_ratio) if spec.drive_check else None
 
 
 def candidate_evaluation(spec: FitSpec, params: dict[str, float],
@@ -355,7 +346,8 @@ def _objective(args) -> tuple[float, str, dict]:
     if J is not None:
         return J, "", flat
     excess = drive_excess(args[0], flat) if args[0].drive_graded else None
-    return (rejected_score(excess) if excess else PENALTY), err, flat
+    return (rejected_score(excess, DRIVE_REJECTED_SCORE, PENALTY) if excess
+            else PENALTY), err, flat
 
 
 def time_domain_check(spec: FitSpec, params: dict[str, float]) -> dict:
