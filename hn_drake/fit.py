@@ -76,7 +76,7 @@ def parser() -> ArgumentParser:
     ap.add_argument("--hard-drive-rule", action="store_true",
                     help="score a candidate the drive check rejects like any failure (the "
                          "rule before round 10) instead of graded by how far it exceeds "
-                         "the bound (hn_drake.analysis.human_fit.rejected_score)")
+                         "the bound (hn_drake.analysis.drive_check.rejected_score)")
     ap.add_argument("--workers", type=positive_int, default=1, help="local processes")
     ap.add_argument("--dask", default=None, help="Dask scheduler address (tcp://host:port)")
     ap.add_argument("--resume", action="store_true",
