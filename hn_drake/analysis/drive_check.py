@@ -238,4 +238,3 @@ def rejected_score(excess: float, floor: float, ceiling: float) -> float:
     candidate after every feasible one and the less infeasible first: a search pressed
     against the drives is pushed back inside rather than told only "no"."""
     return floor + (ceiling - floor) * excess / (1.0 + excess)
-

@@ -312,11 +312,11 @@ def yaw_weight_sweep(config: str, values: dict[str, Sequence[float]],
     rows = []
     for name, vals in values.items():
         for v in vals:
-            if name == "vz":
+            if name == "vz":  # (validated as a configuration's: names not given 0)
                 vest = dict(mpc.vestibular_weights or {}) | {"vz": float(v)}
-                c = dataclasses.replace(mpc, vestibular_weights=vest)
+                c = dataclasses.replace(mpc, vestibular_weights=vest).normalized()
             else:
-                c = dataclasses.replace(mpc, weights=dict(mpc.weights) | {name: float(v)})
+                c = mpc.with_tunables({name: float(v)})
             y = linear_yaw_response(dataclasses.replace(r.cns, controller=c), r.plant, spec)
             rows.append({"config": config, "weight": name, "value": float(v),
                          "peak_hz": y.peak_hz, "peak_db": y.peak_db,
